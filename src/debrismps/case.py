@@ -1,0 +1,338 @@
+"""Case files: TOML validated into typed models.
+
+Every value has a unit in SI and a stated range; anything else is refused with the key, the
+value and what is allowed (``CaseError``), before a single particle is allocated.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import tomllib
+import typing
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, field_validator,
+                      model_validator)
+
+
+class CaseError(Exception):
+    """A case file or command line that cannot be run, with a message for the user."""
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _finite(cls, value: Any, info) -> Any:
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValueError("must be a finite number")
+        if isinstance(value, (list, tuple)) and any(
+                isinstance(v, float) and not math.isfinite(v) for v in value):
+            raise ValueError("must contain finite numbers only")
+        return value
+
+
+Positive = Annotated[float, Field(gt=0)]
+WallKind = Literal["noslip", "slip"]
+
+
+class CaseInfo(Section):
+    name: str = "case"
+    description: str = ""
+    seed: int = Field(0, ge=0)
+
+
+class TankGeometry(Section):
+    """A rectangular tank with walls on the bed and the sides, fluid filling it to a depth."""
+
+    type: Literal["tank"]
+    length: Positive  # x, m
+    width: Positive  # y, m
+    height: Positive  # wall height above the bed, m
+    fluid_depth: Positive
+    periodic_y: bool = False
+    wall: WallKind = "noslip"
+
+    @model_validator(mode="after")
+    def _fluid_inside(self):
+        if self.fluid_depth > self.height:
+            raise ValueError(f"fluid_depth = {self.fluid_depth} m is above the wall height "
+                             f"height = {self.height} m: the fluid must lie inside the tank")
+        return self
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return (self.length, self.width, self.fluid_depth)
+
+
+class DamBreakGeometry(Section):
+    """A fluid column at the upstream (x = 0) end of a tank, released at t = 0."""
+
+    type: Literal["dam_break"]
+    length: Positive
+    width: Positive
+    height: Positive
+    column_length: Positive
+    column_height: Positive
+    periodic_y: bool = False
+    wall: WallKind = "noslip"
+
+    @model_validator(mode="after")
+    def _fluid_inside(self):
+        if self.column_length > self.length:
+            raise ValueError(f"column_length = {self.column_length} m exceeds the tank length "
+                             f"length = {self.length} m: the fluid must lie inside the tank")
+        if self.column_height > self.height:
+            raise ValueError(f"column_height = {self.column_height} m exceeds the wall height "
+                             f"height = {self.height} m: the fluid must lie inside the tank")
+        return self
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return (self.column_length, self.width, self.column_height)
+
+
+class ChannelGeometry(Section):
+    """Fluid between two parallel plates z = 0 and z = gap, periodic in x and y."""
+
+    type: Literal["channel"]
+    length: Positive
+    width: Positive
+    gap: Positive
+    wall: WallKind = "noslip"
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return (self.length, self.width, self.gap)
+
+
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry],
+                     Field(discriminator="type")]
+
+
+class Particles(Section):
+    d0: Positive  # particle spacing (diameter), m
+    re: float = Field(2.4, gt=1.0, le=4.0)  # radius of influence in units of d0
+
+
+class Fluid(Section):
+    density: Positive = 1000.0  # kg/m^3
+
+
+class NewtonianLaw(Section):
+    law: Literal["newtonian"] = "newtonian"
+    kinematic_viscosity: float = Field(1e-6, ge=0)  # m^2/s
+
+
+class Gravity(Section):
+    magnitude: float = Field(9.81, ge=0)  # m/s^2
+    slope_deg: float = Field(0.0, ge=0, lt=90)  # bed inclination; x runs down the slope
+    body_force: tuple[float, float, float] = (0.0, 0.0, 0.0)  # extra acceleration, m/s^2
+
+    def vector(self) -> tuple[float, float, float]:
+        theta = math.radians(self.slope_deg)
+        g = (self.magnitude * math.sin(theta), 0.0, -self.magnitude * math.cos(theta))
+        return tuple(a + b for a, b in zip(g, self.body_force))
+
+
+class Numerics(Section):
+    sound_speed: Positive = 22.0  # numerical sound speed c0, m/s
+    pressure_gradient: Literal["min_pressure", "sum", "sum_minus_min"] = "min_pressure"
+    collision_distance: float = Field(0.9, gt=0, lt=1.0)  # in units of d0
+    restitution: float = Field(0.2, ge=0, le=1)
+    courant_acoustic: float = Field(0.2, gt=0, le=1)
+    courant_advective: float = Field(0.2, gt=0, le=1)
+    courant_viscous: float = Field(0.15, gt=0, le=0.35)
+    fixed_dt: float | None = Field(None, gt=0)  # s; replaces the limits when given
+    neighbour_skin: float = Field(0.3, ge=0, le=2.0)  # in units of d0
+
+
+class Time(Section):
+    end_time: Positive  # s
+
+
+class Output(Section):
+    interval: Positive = 0.05  # s between particle snapshots
+    timeseries_interval: float | None = Field(None, gt=0)  # s; default interval / 10
+    snapshots: bool = True
+
+
+class Case(Section):
+    case: CaseInfo = CaseInfo()
+    geometry: Geometry
+    particles: Particles
+    fluid: Fluid = Fluid()
+    rheology: NewtonianLaw = NewtonianLaw()
+    gravity: Gravity = Gravity()
+    numerics: Numerics = Numerics()
+    time: Time
+    output: Output = Output()
+
+    @model_validator(mode="after")
+    def _resolvable(self):
+        d0 = self.particles.d0
+        for name, value in _resolved_lengths(self.geometry).items():
+            if value < 2 * d0:
+                raise ValueError(f"geometry.{name} = {value} m is less than two particles "
+                                 f"across at d0 = {d0} m")
+        cutoff = (self.particles.re + self.numerics.neighbour_skin) * d0
+        for axis, length in _periodic_lengths(self.geometry).items():
+            if length < 2 * cutoff:
+                raise ValueError(
+                    f"geometry.{axis} = {length} m is periodic and must be at least twice the "
+                    f"neighbour cutoff (re + skin) d0 = {cutoff:.4g} m, i.e. >= {2 * cutoff:.4g} m")
+        return self
+
+
+def _resolved_lengths(geometry) -> dict[str, float]:
+    names = {"tank": ("length", "width", "fluid_depth"),
+             "dam_break": ("length", "width", "column_length", "column_height"),
+             "channel": ("length", "width", "gap")}[geometry.type]
+    return {n: getattr(geometry, n) for n in names}
+
+
+def _periodic_lengths(geometry) -> dict[str, float]:
+    if geometry.type == "channel":
+        return {"length": geometry.length, "width": geometry.width}
+    return {"width": geometry.width} if geometry.periodic_y else {}
+
+
+# --- loading -------------------------------------------------------------------------------
+
+def _models_in(annotation) -> list[type[BaseModel]]:
+    """The models an annotation admits: a model, or the members of a union of models."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [annotation]
+    return [m for arg in typing.get_args(annotation) for m in _models_in(arg)]
+
+
+def _tag_of(model: type[BaseModel]) -> str | None:
+    """The discriminator value of a union member (its ``type`` or ``law`` literal)."""
+    for name in ("type", "law"):
+        if name in model.model_fields:
+            return typing.get_args(model.model_fields[name].annotation)[0]
+    return None
+
+
+def _owner_of(loc: tuple) -> type[BaseModel] | None:
+    """The model that owns the last key of ``loc`` (used to suggest a misspelt key)."""
+    candidates: list[type[BaseModel]] = [Case]
+    for part in loc[:-1]:
+        owning = [m for m in candidates if part in m.model_fields]
+        if owning:
+            candidates = _models_in(owning[0].model_fields[part].annotation)
+        else:
+            candidates = [m for m in candidates if _tag_of(m) == part]
+        if not candidates:
+            return None
+    return candidates[0] if len(candidates) == 1 else None
+
+
+def format_validation_error(error: ValidationError) -> str:
+    lines = []
+    for item in error.errors():
+        loc = tuple(p for p in item["loc"] if p not in _union_tags())
+        key = ".".join(str(p) for p in loc) or "(case)"
+        value = item.get("input")
+        if item["type"] == "extra_forbidden":
+            message = "is not a known key"
+            owner = _owner_of(item["loc"])
+            if owner is not None:
+                close = difflib.get_close_matches(str(loc[-1]), list(owner.model_fields), n=1)
+                allowed = ", ".join(owner.model_fields)
+                message += (f"; did you mean '{close[0]}'?" if close else "") + \
+                    f" (allowed: {allowed})"
+            lines.append(f"{key}: {message}")
+            continue
+        message = item["msg"].removeprefix("Value error, ")
+        shown = "" if isinstance(value, dict) or value is None else f" (got {value!r})"
+        lines.append(f"{key}: {message}{shown}")
+    return "\n".join(lines)
+
+
+def _union_tags() -> set[str]:
+    """Discriminator values, which pydantic puts into error locations."""
+    tags = set()
+    for field in Case.model_fields.values():
+        members = _models_in(field.annotation)
+        if len(members) > 1 or field.discriminator:
+            tags.update(t for t in map(_tag_of, members) if t)
+    return tags
+
+
+def set_override(raw: dict, dotted: str, value: Any) -> None:
+    section, _, key = dotted.partition(".")
+    raw.setdefault(section, {})
+    if not isinstance(raw[section], dict):
+        raise CaseError(f"{section}: must be a table")
+    raw[section][key] = value
+
+
+def parse_case(raw: dict, source: str = "case") -> Case:
+    try:
+        case = Case.model_validate(raw)
+    except ValidationError as error:
+        raise CaseError(f"{source} is not a valid case:\n{format_validation_error(error)}") from None
+    check_memory(case)
+    return case
+
+
+def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> Case:
+    path = Path(path)
+    if not path.is_file():
+        raise CaseError(f"case file {str(path)!r} does not exist or is not a file")
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise CaseError(f"case file {str(path)!r} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as error:
+        raise CaseError(f"case file {str(path)!r} is not valid TOML: {error}") from None
+    for dotted, value in (overrides or {}).items():
+        if value is not None:
+            set_override(raw, dotted, value)
+    return parse_case(raw, source=f"case file {str(path)!r}")
+
+
+# --- size and memory -----------------------------------------------------------------------
+
+BYTES_PER_PARTICLE = 1200  # state, scratch, stress tensors and a neighbour list of ~90 pairs
+WALL_LAYERS = 3
+
+
+def estimate_particles(case: Case) -> int:
+    """Fluid plus wall particles, from the geometry, without building anything."""
+    g = case.geometry
+    d0 = case.particles.d0
+    fx, fy, fz = g.fluid_box()
+    fluid = round(fx / d0) * round(fy / d0) * round(fz / d0)
+    t = WALL_LAYERS * d0
+    if g.type == "channel":
+        walls = 2 * round(g.length / d0) * round(g.width / d0) * WALL_LAYERS
+    else:
+        wy = 0.0 if g.periodic_y else 2 * t
+        outer = (g.length + 2 * t) * (g.width + wy) * (g.height + t)
+        walls = round((outer - g.length * g.width * g.height) / d0 ** 3)
+    return int(fluid + walls)
+
+
+def available_memory() -> int:
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_memory(case: Case) -> None:
+    particles = estimate_particles(case)
+    need = particles * BYTES_PER_PARTICLE
+    have = available_memory()
+    if need > 0.8 * have:
+        raise CaseError(
+            f"particles.d0 = {case.particles.d0} m gives about {particles:.3g} particles, "
+            f"which needs about {need / 2**30:.1f} GiB; this machine has {have / 2**30:.1f} GiB "
+            f"available. Use a larger d0 or a smaller geometry.")

@@ -1,0 +1,20 @@
+"""Case builders: turn a validated case into particles and a computational box."""
+
+from __future__ import annotations
+
+from ..case import Case
+from ..domain import Domain
+from ..state import ParticleState
+from .channel import build_channel
+from .tank import build_tank
+
+
+def build(case: Case) -> tuple[ParticleState, Domain]:
+    g = case.geometry
+    d0 = case.particles.d0
+    if g.type == "channel":
+        return build_channel(g.length, g.width, g.gap, d0, g.wall)
+    return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
+
+
+__all__ = ["build", "build_tank", "build_channel"]

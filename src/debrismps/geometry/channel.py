@@ -1,0 +1,33 @@
+"""Fluid between two parallel plates at z = 0 and z = gap, periodic in x and y."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..domain import Domain
+from ..kinds import Kind
+from ..state import ParticleState
+from .lattice import cell_centres, lattice_counts
+from .tank import WALL_LAYERS
+
+
+def build_channel(length: float, width: float, gap: float, d0: float,
+                  wall: str) -> tuple[ParticleState, Domain]:
+    nx, ny, nz = lattice_counts((length, width, gap), d0)
+    t = WALL_LAYERS
+    fluid = cell_centres((range(nx), range(ny), range(nz)), d0)
+    lower_plate = cell_centres((range(nx), range(ny), range(-t, 0)), d0)
+    upper_plate = cell_centres((range(nx), range(ny), range(nz, nz + t)), d0)
+    walls = np.concatenate([lower_plate, upper_plate])
+    wall_kind = Kind.WALL_SLIP if wall == "slip" else Kind.WALL_NOSLIP
+    normals = np.zeros_like(walls)
+    if wall_kind == Kind.WALL_SLIP:
+        normals[: len(lower_plate), 2] = 1.0
+        normals[len(lower_plate):, 2] = -1.0
+    state = ParticleState.concatenate([
+        ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
+        ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals),
+    ])
+    margin = (t + 1) * d0
+    domain = Domain((0.0, 0.0, -margin), (nx * d0, ny * d0, nz * d0 + margin), (True, True, False))
+    return state, domain

@@ -1,0 +1,175 @@
+"""Neighbour search: a uniform cell list that feeds a Verlet neighbour list with a skin.
+
+Particles are sorted by cell at every rebuild so that neighbours sit close in memory. The list
+holds every pair closer than ``re + skin`` and stays valid until some particle has moved far
+enough to close the skin; the kernels test ``r < re`` themselves. The list is stored in
+compressed-row form: the neighbours of particle i are ``neighbours[start[i]:start[i+1]]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .domain import Domain
+from .operators.pair import pair_vector
+
+
+@dataclass
+class CellGrid:
+    lower: np.ndarray
+    cell_size: np.ndarray
+    shape: np.ndarray
+    offsets: np.ndarray  # (3, 3) candidate cell offsets per axis
+    offset_count: np.ndarray  # (3,) how many of the offsets are used per axis
+
+    @classmethod
+    def for_domain(cls, domain: Domain, cutoff: float) -> "CellGrid":
+        length = domain.length
+        shape = np.maximum(1, np.floor(length / cutoff)).astype(np.int64)
+        offsets = np.zeros((3, 3), dtype=np.int64)
+        count = np.zeros(3, dtype=np.int64)
+        for axis in range(3):
+            if domain.periodic[axis] and shape[axis] < 3:
+                # Fewer than three cells across a periodic axis: visit each cell once only.
+                used = [0, 1][: shape[axis]]
+            else:
+                used = [-1, 0, 1]
+            offsets[axis, : len(used)] = used
+            count[axis] = len(used)
+        return cls(np.asarray(domain.lower, dtype=np.float64), length / shape, shape, offsets, count)
+
+
+@njit(parallel=True, cache=True)
+def _cell_index(position, lower, cell_size, shape, out):
+    for i in prange(position.shape[0]):
+        cx = min(max(int((position[i, 0] - lower[0]) / cell_size[0]), 0), shape[0] - 1)
+        cy = min(max(int((position[i, 1] - lower[1]) / cell_size[1]), 0), shape[1] - 1)
+        cz = min(max(int((position[i, 2] - lower[2]) / cell_size[2]), 0), shape[2] - 1)
+        out[i] = (cx * shape[1] + cy) * shape[2] + cz
+
+
+@njit(inline="always", cache=True)
+def _neighbour_cell(c, offset, n, periodic):
+    """Cell index along one axis after an offset, or -1 if it is outside a closed box."""
+    c = c + offset
+    if periodic:
+        return c % n
+    if c < 0 or c >= n:
+        return -1
+    return c
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def _scan_pairs(position, cell, cell_start, shape, offsets, offset_count, period, cutoff,
+                start, neighbours, fill):
+    """Count (fill=False) or write (fill=True) the neighbours of every particle."""
+    cutoff2 = cutoff * cutoff
+    for i in prange(position.shape[0]):
+        c = cell[i]
+        cz = c % shape[2]
+        cy = (c // shape[2]) % shape[1]
+        cx = c // (shape[1] * shape[2])
+        found = 0
+        slot = start[i] if fill else 0
+        for a in range(offset_count[0]):
+            nx = _neighbour_cell(cx, offsets[0, a], shape[0], period[0] > 0.0)
+            if nx < 0:
+                continue
+            for b in range(offset_count[1]):
+                ny = _neighbour_cell(cy, offsets[1, b], shape[1], period[1] > 0.0)
+                if ny < 0:
+                    continue
+                for d in range(offset_count[2]):
+                    nz = _neighbour_cell(cz, offsets[2, d], shape[2], period[2] > 0.0)
+                    if nz < 0:
+                        continue
+                    other = (nx * shape[1] + ny) * shape[2] + nz
+                    for j in range(cell_start[other], cell_start[other + 1]):
+                        if j == i:
+                            continue
+                        _, _, _, r2 = pair_vector(position, i, j, period)
+                        if r2 < cutoff2:
+                            if fill:
+                                neighbours[slot + found] = j
+                            found += 1
+        if not fill:
+            start[i + 1] = found
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def max_displacement(position, reference, period):
+    """Largest distance any particle has moved since ``reference`` was taken."""
+    n = position.shape[0]
+    largest = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for a in range(3):
+            d = position[i, a] - reference[i, a]
+            if period[a] > 0.0:
+                d -= period[a] * np.rint(d / period[a])
+            s += d * d
+        largest[i] = s
+    return np.sqrt(largest.max()) if n > 0 else 0.0
+
+
+class NeighbourList:
+    """Verlet list of all pairs within ``re + skin``, rebuilt when the skin may be closed."""
+
+    def __init__(self, domain: Domain, re: float, skin: float):
+        self.domain = domain
+        self.re = re
+        self.skin = skin
+        self.cutoff = re + skin
+        self.grid = CellGrid.for_domain(domain, self.cutoff)
+        self.period = domain.period
+        self.start = np.zeros(1, dtype=np.int64)
+        self.neighbours = np.zeros(0, dtype=np.int32)
+        self.reference = np.zeros((0, 3))
+        self.builds = 0
+
+    @property
+    def pair_count(self) -> int:
+        return int(self.start[-1])
+
+    def sort_order(self, position: np.ndarray) -> np.ndarray:
+        """Permutation that sorts the particles by cell (stable, so ties keep their order)."""
+        cell = np.empty(position.shape[0], dtype=np.int64)
+        g = self.grid
+        _cell_index(position, g.lower, g.cell_size, g.shape, cell)
+        return np.argsort(cell, kind="stable")
+
+    def build(self, position: np.ndarray) -> None:
+        """Build the list for ``position``, which must already be sorted by ``sort_order``."""
+        g = self.grid
+        n = position.shape[0]
+        cell = np.empty(n, dtype=np.int64)
+        _cell_index(position, g.lower, g.cell_size, g.shape, cell)
+        counts = np.bincount(cell, minlength=int(np.prod(g.shape)))
+        cell_start = np.zeros(counts.size + 1, dtype=np.int64)
+        np.cumsum(counts, out=cell_start[1:])
+        start = np.zeros(n + 1, dtype=np.int64)
+        empty = np.zeros(0, dtype=np.int32)
+        _scan_pairs(position, cell, cell_start, g.shape, g.offsets, g.offset_count, self.period,
+                    self.cutoff, start, empty, False)
+        np.cumsum(start, out=start)
+        neighbours = np.empty(start[-1], dtype=np.int32)
+        _scan_pairs(position, cell, cell_start, g.shape, g.offsets, g.offset_count, self.period,
+                    self.cutoff, start, neighbours, True)
+        self.start = start
+        self.neighbours = neighbours
+        self.reference = position.copy()
+        self.builds += 1
+
+    def needs_rebuild(self, position: np.ndarray, advance: float) -> bool:
+        """True if two particles could come within ``re`` without being listed.
+
+        ``advance`` bounds how far any particle moves during the coming step; two particles
+        approach each other by at most twice the largest displacement.
+        """
+        if position.shape[0] != self.reference.shape[0]:
+            return True
+        moved = max_displacement(position, self.reference, self.period)
+        return 2.0 * (moved + advance) >= self.skin

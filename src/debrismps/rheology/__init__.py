@@ -1,0 +1,6 @@
+"""Constitutive laws, one file each, behind the interface in ``base``."""
+
+from .base import Neighbourhood, Rheology
+from .newtonian import Newtonian
+
+__all__ = ["Neighbourhood", "Rheology", "Newtonian"]

@@ -1,0 +1,106 @@
+"""The three particle passes of one explicit MPS step (METHOD §2), each a numba kernel.
+
+Each kernel visits one particle per iteration and gathers from its neighbours; it reads one
+set of arrays and writes another, so the result does not depend on the visiting order.
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from ..collision import collision_impulse
+from ..equation_of_state import pressure_from_number_density
+from ..kinds import FLUID
+from ..operators.gradient import gradient_at
+from ..operators.kernel import weight
+from ..operators.pair import pair_vector
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def predict(position, velocity, kind, acceleration, body_force, dt, position_out, velocity_out):
+    """Steps 2-3: u* = u + dt (a + g), x* = x + dt u* for fluid particles."""
+    for i in prange(position.shape[0]):
+        if kind[i] == FLUID:
+            for a in range(3):
+                u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])
+                velocity_out[i, a] = u
+                position_out[i, a] = position[i, a] + dt * u
+        else:
+            for a in range(3):
+                velocity_out[i, a] = velocity[i, a]
+                position_out[i, a] = position[i, a]
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, period,
+                         collision_distance, restitution, density, sound_speed,
+                         velocity_out, number_density, pressure):
+    """Steps 4-5 fused: collisions at x*, then number density and pressure at x*.
+
+    Collisions change velocities only, so the number density at x* can be summed in the same
+    neighbour loop.
+    """
+    limit2 = collision_distance * collision_distance
+    collisions = np.zeros(position.shape[0], dtype=np.int64)
+    for i in prange(position.shape[0]):
+        total = 0.0
+        fluid = kind[i] == FLUID
+        ux = velocity[i, 0]
+        uy = velocity[i, 1]
+        uz = velocity[i, 2]
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = neighbours[k]
+            dx, dy, dz, r2 = pair_vector(position, i, j, period)
+            total += weight(np.sqrt(r2), re)
+            if fluid and r2 < limit2:
+                ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
+                                               velocity[j, 2], dx, dy, dz, r2, restitution)
+                if ex != 0.0 or ey != 0.0 or ez != 0.0:
+                    collisions[i] += 1
+                cx += ex
+                cy += ey
+                cz += ez
+        velocity_out[i, 0] = ux + cx
+        velocity_out[i, 1] = uy + cy
+        velocity_out[i, 2] = uz + cz
+        number_density[i] = total
+        pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
+    return collisions.sum()
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def correct(position, velocity, kind, pressure, start, neighbours, re, n0, period, form,
+            density, dt, position_out, velocity_out):
+    """Steps 6-7: u = u* - dt grad(p)/rho, x = x* + dt (u - u*) for fluid particles."""
+    for i in prange(position.shape[0]):
+        if kind[i] == FLUID:
+            gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period,
+                                     form, i)
+            ax = -gx / density
+            ay = -gy / density
+            az = -gz / density
+            velocity_out[i, 0] = velocity[i, 0] + dt * ax
+            velocity_out[i, 1] = velocity[i, 1] + dt * ay
+            velocity_out[i, 2] = velocity[i, 2] + dt * az
+            position_out[i, 0] = position[i, 0] + dt * dt * ax
+            position_out[i, 1] = position[i, 1] + dt * dt * ay
+            position_out[i, 2] = position[i, 2] + dt * dt * az
+        else:
+            for a in range(3):
+                velocity_out[i, a] = velocity[i, a]
+                position_out[i, a] = position[i, a]
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def fluid_speed_stats(velocity, kind):
+    """Largest fluid speed and the sum of |u|^2 over fluid particles."""
+    n = velocity.shape[0]
+    speed2 = np.zeros(n)
+    for i in prange(n):
+        if kind[i] == FLUID:
+            speed2[i] = velocity[i, 0] ** 2 + velocity[i, 1] ** 2 + velocity[i, 2] ** 2
+    if n == 0:
+        return 0.0, 0.0
+    return np.sqrt(speed2.max()), speed2.sum()

@@ -1,0 +1,167 @@
+"""The explicit MPS time step (METHOD §2), composed from the particle passes.
+
+One step: neighbour list (rebuilt only when the skin may be closed), the rheology's viscous
+acceleration, prediction, collisions with number density and pressure, pressure-gradient
+correction. Fields are double-buffered: a pass reads one set of arrays and writes the other.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..domain import Domain
+from ..kinds import Kind
+from ..neighbors import NeighbourList
+from ..operators.gradient import FORMS
+from ..operators.kernel import KernelConstants
+from ..rheology.base import Neighbourhood, Rheology
+from ..state import ParticleState
+from .passes import collide_and_compress, correct, fluid_speed_stats, predict
+from .timestep import TimeStepLimits
+
+PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
+
+
+@dataclass(frozen=True)
+class FluidModel:
+    density: float
+    sound_speed: float
+    body_force: tuple[float, float, float]
+    pressure_gradient: str = "min_pressure"
+    collision_distance: float = 0.9  # in d0
+    restitution: float = 0.2
+
+
+@dataclass
+class StepCounters:
+    steps: int = 0
+    pair_visits: int = 0
+    collisions: int = 0
+    removed_outside: int = 0
+    phase_seconds: dict = field(default_factory=lambda: {p: 0.0 for p in PHASES})
+
+
+class ExplicitMPS:
+    """Advances a particle state in time; holds nothing but the state and its work arrays."""
+
+    def __init__(self, state: ParticleState, domain: Domain, kernel: KernelConstants,
+                 rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
+                 skin: float = 0.3, time: float = 0.0):
+        self.state = state
+        self.domain = domain
+        self.kernel = kernel
+        self.rheology = rheology
+        self.model = model
+        self.limits = limits
+        self.time = time
+        self.neighbour_list = NeighbourList(domain, kernel.re, skin * kernel.d0)
+        self.counters = StepCounters()
+        self.body_force = np.asarray(model.body_force, dtype=np.float64)
+        self.form = FORMS[model.pressure_gradient]
+        self._rebuild()
+        self._update_density()
+
+    # --- bookkeeping ------------------------------------------------------------------------
+
+    def _allocate(self) -> None:
+        n = self.state.size
+        self._position_work = np.empty((n, 3))
+        self._velocity_work = np.empty((n, 3))
+        self._acceleration = np.zeros((n, 3))
+
+    def _rebuild(self) -> None:
+        """Drop particles that left the box, wrap periodic axes, sort by cell, list pairs."""
+        state = self.state
+        outside = self.domain.outside(state.position)
+        if outside.any():
+            self.counters.removed_outside += int(np.count_nonzero(outside & (state.kind == Kind.FLUID)))
+            state.take(np.flatnonzero(~outside))
+        self.domain.wrap(state.position)
+        state.take(self.neighbour_list.sort_order(state.position))
+        self.neighbour_list.build(state.position)
+        self._allocate()
+
+    @property
+    def neighbourhood(self) -> Neighbourhood:
+        nl = self.neighbour_list
+        return Neighbourhood(nl.start, nl.neighbours, self.kernel.re, self.kernel.n0,
+                             self.kernel.lam, nl.period)
+
+    def _update_density(self) -> None:
+        """Number density and pressure of the current positions (for output at t = 0)."""
+        s = self.state
+        nb = self.neighbourhood
+        m = self.model
+        collide_and_compress(s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re,
+                             nb.n0, nb.period, 0.0, m.restitution, m.density, m.sound_speed,
+                             self._velocity_work, s.number_density, s.pressure)
+
+    def speed_stats(self) -> tuple[float, float]:
+        return fluid_speed_stats(self.state.velocity, self.state.kind)
+
+    def next_dt(self) -> float:
+        max_speed, _ = self.speed_stats()
+        return self.limits(max_speed, self.rheology.max_kinematic_viscosity())
+
+    # --- the step ---------------------------------------------------------------------------
+
+    def step(self, dt: float | None = None) -> float:
+        clock = time.perf_counter
+        seconds = self.counters.phase_seconds
+        if dt is None:
+            dt = self.next_dt()
+        max_speed, _ = self.speed_stats()
+
+        t0 = clock()
+        if self.neighbour_list.needs_rebuild(self.state.position, 2.0 * dt * max_speed):
+            self._rebuild()
+        s = self.state
+        nb = self.neighbourhood
+        m = self.model
+        t1 = clock()
+
+        acceleration = self._acceleration
+        acceleration[:] = 0.0
+        self.rheology.add_acceleration(s, nb, acceleration)
+        t2 = clock()
+
+        predict(s.position, s.velocity, s.kind, acceleration, self.body_force, dt,
+                self._position_work, self._velocity_work)
+        self._swap_position()
+        self._swap_velocity()
+        t3 = clock()
+
+        self.counters.collisions += collide_and_compress(
+            s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re, nb.n0, nb.period,
+            m.collision_distance * self.kernel.d0, m.restitution, m.density, m.sound_speed,
+            self._velocity_work, s.number_density, s.pressure)
+        self._swap_velocity()
+        t4 = clock()
+
+        correct(s.position, s.velocity, s.kind, s.pressure, nb.start, nb.neighbours, nb.re,
+                nb.n0, nb.period, self.form, m.density, dt, self._position_work,
+                self._velocity_work)
+        self._swap_position()
+        self._swap_velocity()
+        t5 = clock()
+
+        for name, seconds_spent in zip(PHASES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
+            seconds[name] += seconds_spent
+        self.counters.steps += 1
+        self.counters.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
+        self.time += dt
+        return dt
+
+    @property
+    def passes_per_step(self) -> int:
+        """Neighbour-list passes per step: viscosity (if any), collision+density, pressure."""
+        return 2 + (1 if self.rheology.max_kinematic_viscosity() > 0 else 0)
+
+    def _swap_position(self) -> None:
+        self.state.position, self._position_work = self._position_work, self.state.position
+
+    def _swap_velocity(self) -> None:
+        self.state.velocity, self._velocity_work = self._velocity_work, self.state.velocity

@@ -1,0 +1,60 @@
+"""The particle state: one array per field, every row one particle."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from .kinds import KIND_NAMES, Kind
+
+
+@dataclass
+class ParticleState:
+    position: np.ndarray  # (N, 3) float64, m
+    velocity: np.ndarray  # (N, 3) float64, m/s
+    kind: np.ndarray  # (N,) int8, a Kind
+    normal: np.ndarray  # (N, 3) float64, unit wall normal into the fluid (slip walls), else 0
+    pressure: np.ndarray  # (N,) float64, Pa
+    number_density: np.ndarray  # (N,) float64
+    id: np.ndarray  # (N,) int64, stable identity across reordering
+
+    @classmethod
+    def from_arrays(cls, position, kind, normal=None, velocity=None, first_id: int = 0):
+        n = len(position)
+        position = np.ascontiguousarray(position, dtype=np.float64).reshape(n, 3)
+        return cls(
+            position=position,
+            velocity=(np.zeros((n, 3)) if velocity is None
+                      else np.ascontiguousarray(velocity, dtype=np.float64).reshape(n, 3)),
+            kind=np.ascontiguousarray(kind, dtype=np.int8).reshape(n),
+            normal=(np.zeros((n, 3)) if normal is None
+                    else np.ascontiguousarray(normal, dtype=np.float64).reshape(n, 3)),
+            pressure=np.zeros(n),
+            number_density=np.zeros(n),
+            id=np.arange(first_id, first_id + n, dtype=np.int64),
+        )
+
+    @classmethod
+    def concatenate(cls, parts: list["ParticleState"]) -> "ParticleState":
+        merged = cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                        for f in fields(cls)})
+        merged.id = np.arange(merged.size, dtype=np.int64)
+        return merged
+
+    @property
+    def size(self) -> int:
+        return self.position.shape[0]
+
+    def take(self, index: np.ndarray) -> None:
+        """Keep the rows ``index`` (a permutation or a selection), in that order."""
+        for f in fields(self):
+            setattr(self, f.name, np.ascontiguousarray(getattr(self, f.name)[index]))
+
+    def counts(self) -> dict[str, int]:
+        values, number = np.unique(self.kind, return_counts=True)
+        found = dict(zip(values.tolist(), number.tolist()))
+        return {KIND_NAMES[int(k)]: int(found.get(int(k), 0)) for k in Kind if k != Kind.REMOVED}
+
+    def count(self, kind: Kind) -> int:
+        return int(np.count_nonzero(self.kind == kind))
