@@ -93,14 +93,15 @@ def correct(position, velocity, kind, pressure, start, neighbours, re, n0, perio
                 position_out[i, a] = position[i, a]
 
 
-@njit(parallel=True, fastmath=True, cache=True)
+@njit(parallel=True, cache=True)  # no fastmath: it must see NaN and infinity
 def fluid_speed_stats(velocity, kind):
-    """Largest fluid speed and the sum of |u|^2 over fluid particles."""
+    """Largest fluid speed and the sum of |u|^2 over fluid particles (inf if any is not finite)."""
     n = velocity.shape[0]
     speed2 = np.zeros(n)
     for i in prange(n):
         if kind[i] == FLUID:
-            speed2[i] = velocity[i, 0] ** 2 + velocity[i, 1] ** 2 + velocity[i, 2] ** 2
+            s = velocity[i, 0] ** 2 + velocity[i, 1] ** 2 + velocity[i, 2] ** 2
+            speed2[i] = s if np.isfinite(s) else np.inf
     if n == 0:
         return 0.0, 0.0
     return np.sqrt(speed2.max()), speed2.sum()

@@ -1,0 +1,1 @@
+"""Measurements on a particle state: surge front, profiles, gauges."""

@@ -1,0 +1,40 @@
+"""Front position: the largest x of fluid particles that have at least ``min_neighbours``
+neighbours within ``re`` (METHOD §7), so that a lone splash does not count. The value is the
+particle centre plus d0/2, the leading edge of the particle, so a column of length a at rest
+has its front at x = a.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..kinds import FLUID
+from ..operators.pair import pair_vector
+
+MIN_NEIGHBOURS = 5
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def _leading_x(position, kind, start, neighbours, re, period, min_neighbours):
+    n = position.shape[0]
+    best = np.full(n, -np.inf)
+    for i in prange(n):
+        if kind[i] != FLUID:
+            continue
+        count = 0
+        for k in range(start[i], start[i + 1]):
+            _, _, _, r2 = pair_vector(position, i, neighbours[k], period)
+            if r2 < re * re:
+                count += 1
+        if count >= min_neighbours:
+            best[i] = position[i, 0]
+    return best.max() if n > 0 else -np.inf
+
+
+def front_position(state, neighbourhood, d0: float, min_neighbours: int = MIN_NEIGHBOURS) -> float:
+    """Front position in m, NaN if no fluid particle has enough neighbours."""
+    nb = neighbourhood
+    x = _leading_x(state.position, state.kind, nb.start, nb.neighbours, nb.re, nb.period,
+                   min_neighbours)
+    return float(x + 0.5 * d0) if np.isfinite(x) else float("nan")

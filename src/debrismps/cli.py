@@ -1,0 +1,110 @@
+"""The ``debrismps`` command line: run, validate, bench.
+
+User mistakes (bad case files, bad options, an output directory in the way) end with one
+clear message and exit code 2; a run that fails or is interrupted exits 1 after keeping all
+it had written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .case import CaseError
+
+EXIT_USAGE = 2
+EXIT_RUN_FAILED = 1
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse exits 2 too; keep its message short and plain
+        self.print_usage(sys.stderr)
+        print(f"debrismps: error: {message}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive finite number")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="debrismps", description="3-D explicit MPS debris-flow simulator")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run a case file")
+    run.add_argument("case", type=Path, help="case file (TOML)")
+    run.add_argument("--out", type=Path, required=True, help="output directory")
+    run.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    run.add_argument("--end-time", type=_positive, help="override time.end_time [s]")
+    run.add_argument("--d0", type=_positive, help="override particles.d0 [m]")
+    run.add_argument("--quiet", action="store_true", help="no progress line")
+    run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    validate = sub.add_parser("validate", help="run the validation cases against references")
+    validate.add_argument("--out", type=Path, required=True, help="output directory")
+    validate.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    validate.add_argument("--only", nargs="+", metavar="NAME", help="run only these cases")
+    validate.add_argument("--quiet", action="store_true", help="no progress line")
+
+    bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
+    bench.add_argument("--particles", type=_positive_int, default=100_000,
+                       help="approximate particle count (default 100000)")
+    bench.add_argument("--steps", type=_positive_int, default=50, help="timed steps (default 50)")
+    bench.add_argument("--threads", type=_positive_int, help="numba threads (default: all cores)")
+    bench.add_argument("--json", action="store_true", help="print the result as JSON")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return _run(args)
+        if args.command == "validate":
+            from .validation.runner import run_validation
+            report = run_validation(args.out, only=args.only, force=args.force,
+                                    progress=not args.quiet)
+            return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
+        if args.command == "bench":
+            from .bench import run_bench
+            run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
+                      as_json=args.json)
+            return 0
+    except CaseError as error:
+        print(f"debrismps: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    return EXIT_USAGE
+
+
+def _run(args) -> int:
+    from .case import load_case
+    from .run import run_case
+
+    case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0})
+    summary = run_case(case, args.out, force=args.force, progress=not args.quiet,
+                       figures=not args.no_figures)
+    print(f"{summary['status']}: {summary['message']}; {summary['steps']} steps, "
+          f"{summary['wall_time_s']:.1f} s wall, {summary['particle_steps_per_s']:.3g} "
+          f"particle-steps/s; results in {args.out}")
+    return 0 if summary["status"] == "completed" else EXIT_RUN_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Output: ParaView particle series, CSV time series, JSON summaries."""

@@ -1,0 +1,64 @@
+"""Particle snapshots for ParaView: one VTU file per output time plus a PVD index.
+
+The index is rewritten after every snapshot, so a run that stops early still leaves a valid
+series. Open ``particles.pvd`` in ParaView and show the points with the "Point Gaussian"
+representation.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from ..state import ParticleState
+from .files import write_atomic
+
+
+class SnapshotWriter:
+    def __init__(self, directory: Path, interval: float, include_walls: bool = True):
+        self.directory = Path(directory)
+        self.interval = interval
+        self.include_walls = include_walls
+        (self.directory / "snapshots").mkdir(parents=True, exist_ok=True)
+        self.entries: list[tuple[float, str]] = []
+
+    def write(self, state: ParticleState, time: float) -> Path:
+        name = f"snapshots/particles_{len(self.entries):05d}.vtu"
+        mesh = snapshot_mesh(state)
+        meshio.write(self.directory / name, mesh, file_format="vtu")
+        self.entries.append((time, name))
+        self._write_index()
+        return self.directory / name
+
+    def _write_index(self) -> None:
+        root = ET.Element("VTKFile", type="Collection", version="0.1")
+        collection = ET.SubElement(root, "Collection")
+        for time, name in self.entries:
+            ET.SubElement(collection, "DataSet", timestep=f"{time:.9g}", part="0", file=name)
+        write_atomic(self.directory / "particles.pvd",
+                     ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n")
+
+
+def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
+    n = state.size
+    cells = [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))]
+    point_data = {
+        "velocity": state.velocity,
+        "speed": np.linalg.norm(state.velocity, axis=1),
+        "pressure": state.pressure,
+        "number_density": state.number_density,
+        "kind": state.kind.astype(np.int32),
+        "id": state.id,
+    }
+    return meshio.Mesh(state.position, cells, point_data=point_data)
+
+
+def read_snapshot(path: Path) -> dict[str, np.ndarray]:
+    """Arrays of one snapshot, keyed as written plus ``position``."""
+    mesh = meshio.read(path)
+    data = {k: np.asarray(v) for k, v in mesh.point_data.items()}
+    data["position"] = np.asarray(mesh.points)
+    return data

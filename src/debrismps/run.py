@@ -1,0 +1,155 @@
+"""From a validated case to a finished run directory.
+
+``build_stepper`` turns a case into an ``ExplicitMPS`` stepper; ``run_case`` wires it to the
+output writers (snapshots, time series, summary, figures) and runs it. A run is a pure function
+of its case: nothing here reads global state.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+from pathlib import Path
+
+import numba
+
+from . import __version__
+from .analysis.front import front_position
+from .case import Case, CaseError
+from .geometry import build
+from .io.files import write_json
+from .io.snapshots import SnapshotWriter
+from .io.timeseries import TimeSeriesWriter
+from .operators.kernel import KernelConstants
+from .progress import ProgressDisplay
+from .rheology import Newtonian, Rheology
+from .solver.simulation import Outcome, Simulation
+from .solver.stepper import ExplicitMPS, FluidModel
+from .solver.timestep import TimeStepLimits
+
+TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "removed_outside", "max_speed",
+                      "kinetic_energy", "front_x"]
+
+
+def build_rheology(case: Case) -> Rheology:
+    law = case.rheology
+    if law.law == "newtonian":
+        return Newtonian(law.kinematic_viscosity)
+    raise CaseError(f"rheology.law = {law.law!r} is not implemented")
+
+
+def build_stepper(case: Case) -> ExplicitMPS:
+    state, domain = build(case)
+    d0 = case.particles.d0
+    n = case.numerics
+    kernel = KernelConstants.for_lattice(d0, case.particles.re)
+    model = FluidModel(density=case.fluid.density, sound_speed=n.sound_speed,
+                       body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
+                       collision_distance=n.collision_distance, restitution=n.restitution)
+    limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
+                            n.courant_viscous, n.fixed_dt)
+    return ExplicitMPS(state, domain, kernel, build_rheology(case), model, limits,
+                       skin=n.neighbour_skin)
+
+
+def prepare_output(out: Path, force: bool) -> Path:
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CaseError(f"--out {str(out)!r} exists and is not a directory")
+    if out.exists() and any(out.iterdir()):
+        if not force:
+            raise CaseError(f"--out {str(out)!r} already holds files; choose another directory "
+                            f"or pass --force to overwrite it")
+        shutil.rmtree(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise CaseError(f"--out {str(out)!r} is not writable: {error.strerror}") from None
+    return out
+
+
+def measure(sim: Simulation, dt: float = 0.0) -> dict:
+    stepper = sim.stepper
+    state = stepper.state
+    max_speed, speed2 = stepper.speed_stats()
+    mass = stepper.model.density * stepper.kernel.d0 ** 3
+    counts = state.counts()
+    return {"t": sim.time, "step": stepper.counters.steps, "dt": dt,
+            "n_fluid": counts["fluid"], "n_wall": counts["wall_noslip"] + counts["wall_slip"],
+            "removed_outside": stepper.counters.removed_outside, "max_speed": max_speed,
+            "kinetic_energy": 0.5 * mass * speed2,
+            "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
+
+
+def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = True,
+             figures: bool = True) -> dict:
+    """Run ``case`` and fill ``out``; returns the summary (also written to summary.json)."""
+    out = prepare_output(out, force)
+    write_json(out / "case.json", case.model_dump(mode="json"))
+    stepper = build_stepper(case)
+    display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
+    sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
+                     progress=display)
+
+    if case.output.snapshots:
+        snapshots = SnapshotWriter(out, case.output.interval)
+        sim.every(case.output.interval, lambda s: snapshots.write(s.state, s.time))
+    series = TimeSeriesWriter(out / "timeseries.csv", TIMESERIES_COLUMNS)
+    last_time = [0.0]
+
+    def record(s: Simulation) -> None:
+        series.append(measure(s, s.time - last_time[0]))
+        last_time[0] = s.time
+
+    sim.every(case.output.timeseries_interval or case.output.interval / 10, record)
+    summary: dict = {}
+
+    def finish(s: Simulation, outcome: Outcome) -> None:
+        series.close()
+        summary.update(make_summary(s, outcome))
+        write_json(out / "summary.json", summary)
+
+    sim.at_end(finish)
+    write_json(out / "summary.json", {"status": "running", "message": "the run is in progress"})
+    sim.run()
+    if figures and summary.get("status") != "failed":
+        from .plots import plot_run
+        plot_run(out)
+    return summary
+
+
+def make_summary(sim: Simulation, outcome: Outcome) -> dict:
+    stepper = sim.stepper
+    counters = stepper.counters
+    wall = max(sim.wall_time_s, 1e-12)
+    particles = stepper.state.counts()
+    particles["removed_outside"] = counters.removed_outside
+    total = stepper.state.size
+    return {
+        "status": outcome.status,
+        "message": outcome.message,
+        "steps": counters.steps,
+        "simulated_time": sim.time,
+        "wall_time_s": sim.wall_time_s,
+        "particles": particles,
+        "particle_steps_per_s": total * counters.steps / wall,
+        "pair_interactions_per_s": counters.pair_visits / wall,
+        "neighbour_list_builds": stepper.neighbour_list.builds,
+        "collisions": counters.collisions,
+        "phase_seconds": counters.phase_seconds,
+        "rheology": stepper.rheology.report(),
+        "kernel": {"d0": stepper.kernel.d0, "re": stepper.kernel.re, "n0": stepper.kernel.n0,
+                   "lambda": stepper.kernel.lam},
+        "machine": {"cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+                    "python": platform.python_version(), "debrismps": __version__},
+    }
+
+
+def load_summary(out: Path) -> dict:
+    return json.loads((Path(out) / "summary.json").read_text())
+

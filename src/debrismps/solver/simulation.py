@@ -1,0 +1,131 @@
+"""A simulation: a stepper, a stop time and scheduled actions (output writers, callbacks).
+
+Modelled on Oceananigans' ``Simulation``: the loop advances the stepper, fires each scheduled
+action when its interval has passed, watches the state's health and always ends with a final
+round of output, whether the run completed, failed or was interrupted.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..kinds import Kind
+from ..progress import ProgressDisplay
+from .stepper import ExplicitMPS
+
+
+class SimulationFailure(RuntimeError):
+    """The state became unphysical; the message names the step, time and particles."""
+
+
+class Interrupted(Exception):
+    """Raised from a signal handler (SIGTERM) to stop the loop like Ctrl-C does."""
+
+
+@dataclass
+class Scheduled:
+    interval: float
+    action: Callable[["Simulation"], None]
+    next_time: float = 0.0
+    last_time: float = -math.inf
+
+
+@dataclass
+class Outcome:
+    status: str  # completed | failed | interrupted
+    message: str = ""
+
+
+@dataclass
+class Simulation:
+    stepper: ExplicitMPS
+    stop_time: float
+    max_speed: float = math.inf  # a fluid speed above this is a failure, m/s
+    progress: ProgressDisplay | None = None
+    scheduled: list[Scheduled] = field(default_factory=list)
+    finalizers: list[Callable[["Simulation", Outcome], None]] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def time(self) -> float:
+        return self.stepper.time
+
+    @property
+    def state(self):
+        return self.stepper.state
+
+    def every(self, interval: float, action: Callable[["Simulation"], None]) -> None:
+        self.scheduled.append(Scheduled(interval, action, next_time=self.time))
+
+    def at_end(self, action: Callable[["Simulation", Outcome], None]) -> None:
+        self.finalizers.append(action)
+
+    def _fire(self, final: bool = False) -> None:
+        for item in self.scheduled:
+            due = self.time >= item.next_time - 1e-12
+            if (due or final) and item.last_time != self.time:
+                item.action(self)
+                item.last_time = self.time
+                while item.next_time <= self.time + 1e-12:
+                    item.next_time += item.interval
+
+    def _check_health(self) -> None:
+        max_speed, _ = self.stepper.speed_stats()
+        if math.isfinite(max_speed) and max_speed <= self.max_speed:
+            return
+        s = self.state
+        speed = np.linalg.norm(s.velocity, axis=1)
+        bad = (s.kind == Kind.FLUID) & ~(np.isfinite(speed) & (speed <= self.max_speed))
+        ids = s.id[bad][:5].tolist()
+        what = "non-finite velocity" if not math.isfinite(max_speed) else \
+            f"fluid speed {max_speed:.3g} m/s above the bound {self.max_speed:.3g} m/s"
+        raise SimulationFailure(
+            f"{what} at step {self.stepper.counters.steps}, t = {self.time:.6g} s, in "
+            f"{int(bad.sum())} particle(s), ids {ids}; reduce the time step (numerics.courant_*) "
+            f"or check the case")
+
+    def run(self) -> Outcome:
+        import time as clock
+
+        started = clock.perf_counter()
+        outcome = Outcome("completed", "reached the stop time")
+        previous = signal.getsignal(signal.SIGTERM)
+        try:
+            signal.signal(signal.SIGTERM, _raise_interrupted)
+        except ValueError:  # not in the main thread
+            previous = None
+        try:
+            self._fire()
+            while self.time < self.stop_time * (1 - 1e-12):
+                dt = min(self.stepper.next_dt(), self.stop_time - self.time)
+                self.stepper.step(dt)
+                self._check_health()
+                self._fire()
+                if self.progress is not None:
+                    self.progress.update(self.time, self.stepper.counters.steps, self.state.counts)
+        except (KeyboardInterrupt, Interrupted):
+            outcome = Outcome("interrupted", f"interrupted at t = {self.time:.6g} s")
+        except SimulationFailure as failure:
+            outcome = Outcome("failed", str(failure))
+        finally:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+            self.wall_time_s = clock.perf_counter() - started
+            if self.progress is not None:
+                self.progress.update(self.time, self.stepper.counters.steps, self.state.counts,
+                                     force=True)
+                self.progress.close()
+        if outcome.status != "failed":
+            self._fire(final=True)
+        for action in self.finalizers:
+            action(self, outcome)
+        return outcome
+
+
+def _raise_interrupted(signum, frame):
+    raise Interrupted()
