@@ -63,7 +63,7 @@ def _neighbour_cell(c, offset, n, periodic):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def _scan_pairs(position, cell, cell_start, shape, offsets, offset_count, period, cutoff,
+def _scan_pairs(position, cell, cell_start, by_cell, shape, offsets, offset_count, period, cutoff,
                 start, neighbours, fill):
     """Count (fill=False) or write (fill=True) the neighbours of every particle."""
     cutoff2 = cutoff * cutoff
@@ -87,7 +87,8 @@ def _scan_pairs(position, cell, cell_start, shape, offsets, offset_count, period
                     if nz < 0:
                         continue
                     other = (nx * shape[1] + ny) * shape[2] + nz
-                    for j in range(cell_start[other], cell_start[other + 1]):
+                    for m in range(cell_start[other], cell_start[other + 1]):
+                        j = by_cell[m]
                         if j == i:
                             continue
                         _, _, _, r2 = pair_vector(position, i, j, period)
@@ -142,21 +143,22 @@ class NeighbourList:
         return np.argsort(cell, kind="stable")
 
     def build(self, position: np.ndarray) -> None:
-        """Build the list for ``position``, which must already be sorted by ``sort_order``."""
+        """Build the list for ``position`` (any order; sorted by cell is faster)."""
         g = self.grid
         n = position.shape[0]
         cell = np.empty(n, dtype=np.int64)
         _cell_index(position, g.lower, g.cell_size, g.shape, cell)
+        by_cell = np.argsort(cell, kind="stable")
         counts = np.bincount(cell, minlength=int(np.prod(g.shape)))
         cell_start = np.zeros(counts.size + 1, dtype=np.int64)
         np.cumsum(counts, out=cell_start[1:])
         start = np.zeros(n + 1, dtype=np.int64)
         empty = np.zeros(0, dtype=np.int32)
-        _scan_pairs(position, cell, cell_start, g.shape, g.offsets, g.offset_count, self.period,
+        _scan_pairs(position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count, self.period,
                     self.cutoff, start, empty, False)
         np.cumsum(start, out=start)
         neighbours = np.empty(start[-1], dtype=np.int32)
-        _scan_pairs(position, cell, cell_start, g.shape, g.offsets, g.offset_count, self.period,
+        _scan_pairs(position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count, self.period,
                     self.cutoff, start, neighbours, True)
         self.start = start
         self.neighbours = neighbours

@@ -60,6 +60,7 @@ class Simulation:
         return self.stepper.state
 
     def every(self, interval: float, action: Callable[["Simulation"], None]) -> None:
+        """Call ``action(self)`` now and whenever ``interval`` has passed (0: every step)."""
         self.scheduled.append(Scheduled(interval, action, next_time=self.time))
 
     def at_end(self, action: Callable[["Simulation", Outcome], None]) -> None:
@@ -71,7 +72,7 @@ class Simulation:
             if (due or final) and item.last_time != self.time:
                 item.action(self)
                 item.last_time = self.time
-                while item.next_time <= self.time + 1e-12:
+                while item.interval > 0 and item.next_time <= self.time + 1e-12:
                     item.next_time += item.interval
 
     def _check_health(self) -> None:

@@ -1,0 +1,65 @@
+"""Shared pieces of the validation cases."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..case import Case, parse_case
+from ..progress import ProgressDisplay
+from ..run import build_stepper
+from ..solver.simulation import Simulation
+
+
+@dataclass
+class CaseResult:
+    name: str
+    metric: str
+    value: float
+    tolerance: float
+    details: dict = field(default_factory=dict)
+    figure: str | None = None
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.value) and self.value <= self.tolerance)
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "metric": self.metric, "value": float(self.value),
+                "tolerance": self.tolerance, "passed": self.passed, "figure": self.figure,
+                "details": self.details}
+
+
+def example_case(name: str, overrides: dict | None = None) -> Case:
+    """A case file shipped in ``debrismps/examples``, with nested overrides."""
+    text = resources.files("debrismps").joinpath("examples", f"{name}.toml").read_text()
+    raw = tomllib.loads(text)
+    for section, values in (overrides or {}).items():
+        raw.setdefault(section, {}).update(values)
+    return parse_case(raw, source=f"example {name!r}")
+
+
+def simulation_for(case: Case, progress: bool) -> Simulation:
+    stepper = build_stepper(case)
+    display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
+    return Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
+                      progress=display)
+
+
+def binned_mean(values: np.ndarray, coordinate: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Mean of ``values`` in each bin of ``coordinate`` (NaN where a bin is empty)."""
+    index = np.digitize(coordinate, edges) - 1
+    inside = (index >= 0) & (index < len(edges) - 1)
+    total = np.bincount(index[inside], weights=values[inside], minlength=len(edges) - 1)
+    count = np.bincount(index[inside], minlength=len(edges) - 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1), np.nan)
+
+
+def figure_path(out: Path, name: str) -> Path:
+    out.mkdir(parents=True, exist_ok=True)
+    return out / f"{name}.png"

@@ -1,0 +1,35 @@
+"""``debrismps validate``: run every validation case, write its figure and validation.json."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..io.files import write_json
+from ..run import prepare_output
+from . import dam_break, hydrostatic, operators, poiseuille
+from ..case import CaseError
+
+CASES = {
+    "operators": operators.run,
+    "hydrostatic": hydrostatic.run,
+    "poiseuille": poiseuille.run,
+    "dam_break": dam_break.run,
+}
+
+
+def run_validation(out: Path, only: list[str] | None = None, force: bool = False,
+                   progress: bool = True) -> list[dict]:
+    names = only or list(CASES)
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        raise CaseError(f"--only {' '.join(unknown)}: unknown case; choose from {', '.join(CASES)}")
+    out = prepare_output(out, force)
+    report: list[dict] = []
+    for name in names:
+        result = CASES[name](out, progress=progress).as_dict()
+        report.append(result)
+        write_json(out / "validation.json", {"cases": report})
+        mark = "pass" if result["passed"] else "FAIL"
+        print(f"{mark}  {name:<12} {result['metric']}: {result['value']:.4g} "
+              f"(tolerance {result['tolerance']:.3g})  figure {result['figure']}")
+    return report
