@@ -14,8 +14,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, ConfigDict, Field, ValidationError, field_validator,
-                      model_validator)
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 
 class CaseError(Exception):
@@ -23,17 +22,8 @@ class CaseError(Exception):
 
 
 class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    @field_validator("*", mode="after")
-    @classmethod
-    def _finite(cls, value: Any, info) -> Any:
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ValueError("must be a finite number")
-        if isinstance(value, (list, tuple)) and any(
-                isinstance(v, float) and not math.isfinite(v) for v in value):
-            raise ValueError("must contain finite numbers only")
-        return value
+    # NaN and infinity are refused everywhere: no physical input of a case is either.
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 Positive = Annotated[float, Field(gt=0)]

@@ -1,0 +1,38 @@
+# make demo  - create .venv, install, run the demo case and write its figures
+# make test  - create .venv, install, run the test suite
+# make bench - the speed benchmark (debrismps bench)
+# make validate - all validation cases with figures (debrismps validate)
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+# One numba cache for the checkout: compiled kernels are reused between commands.
+export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
+
+.PHONY: install demo test bench validate clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/debrismps run examples/dam_break.toml --out demo_output --force
+	@echo "Figures: demo_output/side_view.png, demo_output/timeseries.png;" \
+	      "ParaView: open demo_output/particles.pvd"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest
+
+bench: $(STAMP)
+	$(BIN)/debrismps bench
+
+validate: $(STAMP)
+	$(BIN)/debrismps validate --out validation_output --force
+
+clean:
+	rm -rf $(VENV) .numba_cache demo_output validation_output

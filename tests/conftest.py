@@ -1,0 +1,33 @@
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from debrismps.domain import Domain  # noqa: E402
+from debrismps.neighbors import NeighbourList  # noqa: E402
+from debrismps.operators import KernelConstants  # noqa: E402
+
+
+def jittered_block(counts=(9, 8, 7), d0=0.01, jitter=0.2, seed=1):
+    """A lattice block with random displacements: every operator sees unequal spacings."""
+    rng = np.random.default_rng(seed)
+    axes = [(np.arange(c) + 0.5) * d0 for c in counts]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return grid + rng.uniform(-jitter, jitter, grid.shape) * d0
+
+
+@pytest.fixture
+def disordered():
+    """Particles in a box periodic in y only, with its neighbour list and kernel constants."""
+    d0 = 0.01
+    counts = (9, 8, 7)
+    position = jittered_block(counts, d0)
+    domain = Domain((-0.01, 0.0, -0.01), (0.1, counts[1] * d0, 0.08), (False, True, False))
+    domain.wrap(position)
+    kernel = KernelConstants.for_lattice(d0)
+    nl = NeighbourList(domain, kernel.re, 0.3 * d0)
+    nl.build(position)
+    return position, domain, kernel, nl

@@ -1,0 +1,88 @@
+"""Plain numpy implementations of the MPS operators: the reference the numba kernels must match.
+
+Written for clarity, not speed: every pair of particles is formed explicitly (O(N^2)), with the
+minimum image on periodic axes, and each operator is its textbook formula (METHOD §1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+DS = 3
+
+
+def pair_vectors(position: np.ndarray, period: np.ndarray) -> np.ndarray:
+    """r_ij = r_j - r_i for every (i, j), shape (N, N, 3)."""
+    d = position[None, :, :] - position[:, None, :]
+    for axis in range(3):
+        if period[axis] > 0:
+            d[..., axis] -= period[axis] * np.rint(d[..., axis] / period[axis])
+    return d
+
+
+def weights(position, period, re):
+    d = pair_vectors(position, period)
+    r = np.linalg.norm(d, axis=2)
+    with np.errstate(divide="ignore"):
+        w = np.where((r > 0) & (r < re), re / np.where(r > 0, r, 1.0) - 1.0, 0.0)
+    return d, r, w
+
+
+def number_density(position, period, re):
+    _, _, w = weights(position, period, re)
+    return w.sum(axis=1)
+
+
+def neighbour_sets(position, period, cutoff):
+    _, r, _ = weights(position, period, cutoff)
+    n = len(position)
+    return [set(np.flatnonzero((r[i] < cutoff) & (np.arange(n) != i)).tolist()) for i in range(n)]
+
+
+def gradient(position, field, period, re, n0, form="difference"):
+    d, r, w = weights(position, period, re)
+    r2 = np.where(r > 0, r**2, 1.0)
+    phi_i = field[:, None]
+    phi_j = field[None, :]
+    hat = np.minimum(field, np.where(w > 0, phi_j, np.inf).min(axis=1))[:, None]
+    diff = {"difference": phi_j - phi_i, "min_pressure": phi_j - hat,
+            "sum": phi_j + phi_i, "sum_minus_min": phi_j + phi_i - 2 * hat}[form]
+    return DS / n0 * np.einsum("ij,ijk->ik", diff * w / r2, d)
+
+
+def laplacian(position, field, period, re, n0, lam):
+    _, _, w = weights(position, period, re)
+    return 2 * DS / (lam * n0) * ((field[None, :] - field[:, None]) * w).sum(axis=1)
+
+
+def effective_neighbour_velocity(velocity, kind, normal):
+    """u_j as seen by i, shape (N, N, 3): mirrored for slip-wall neighbours (kind 2)."""
+    n = len(velocity)
+    v = np.broadcast_to(velocity[None, :, :], (n, n, 3)).copy()
+    slip = kind == 2
+    un = velocity @ normal[slip].T  # (N_i, N_slip)
+    v[:, slip, :] = velocity[:, None, :] - 2 * un[:, :, None] * normal[slip][None, :, :]
+    return v
+
+
+def velocity_gradient(position, velocity, kind, normal, period, re, n0):
+    d, r, w = weights(position, period, re)
+    r2 = np.where(r > 0, r**2, 1.0)
+    du = effective_neighbour_velocity(velocity, kind, normal) - velocity[:, None, :]
+    return DS / n0 * np.einsum("ij,ija,ijb->iab", w / r2, du, d)
+
+
+def viscous_acceleration(position, velocity, kind, normal, period, re, n0, lam, nu):
+    _, _, w = weights(position, period, re)
+    du = effective_neighbour_velocity(velocity, kind, normal) - velocity[:, None, :]
+    out = nu * 2 * DS / (lam * n0) * np.einsum("ij,ija->ia", w, du)
+    out[kind != 0] = 0.0
+    return out
+
+
+def tensor_divergence(position, tensor, period, re, n0, form="difference"):
+    d, r, w = weights(position, period, re)
+    r2 = np.where(r > 0, r**2, 1.0)
+    sign = -1.0 if form == "difference" else 1.0
+    t = tensor[None, :, :, :] + sign * tensor[:, None, :, :]
+    return DS / n0 * np.einsum("ij,ijab,ijb->ia", w / r2, t, d)

@@ -1,0 +1,106 @@
+"""Numba kernels against the numpy oracle on a disordered particle set (periodic in y)."""
+
+import numpy as np
+import oracle
+import pytest
+
+from debrismps.kinds import Kind
+from debrismps.operators import (add_viscous_acceleration, gradient, laplacian_scalar,
+                                 number_density, tensor_divergence, velocity_gradient)
+from debrismps.operators.divergence import FORMS as DIV_FORMS
+from debrismps.operators.gradient import FORMS
+
+# Same sums in another order: agreement to round-off of the largest term.
+RTOL = 1e-10
+
+
+def close(a, b):
+    scale = max(np.abs(b).max(), 1e-30)
+    return np.abs(a - b).max() / scale < RTOL
+
+
+def test_number_density(disordered):
+    position, domain, kernel, nl = disordered
+    out = np.empty(len(position))
+    number_density(position, nl.start, nl.neighbours, kernel.re, domain.period, out)
+    assert close(out, oracle.number_density(position, domain.period, kernel.re))
+
+
+@pytest.mark.parametrize("form", list(FORMS))
+def test_gradient_forms(disordered, form):
+    position, domain, kernel, nl = disordered
+    field = np.sin(40 * position[:, 0]) + position[:, 2] ** 2 * 50
+    out = np.empty((len(position), 3))
+    gradient(position, field, nl.start, nl.neighbours, kernel.re, kernel.n0, domain.period,
+             FORMS[form], out)
+    assert close(out, oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form))
+
+
+def test_laplacian(disordered):
+    position, domain, kernel, nl = disordered
+    field = np.cos(30 * position[:, 1]) * position[:, 0]
+    out = np.empty(len(position))
+    laplacian_scalar(position, field, nl.start, nl.neighbours, kernel.re, kernel.n0, kernel.lam,
+                     domain.period, out)
+    assert close(out, oracle.laplacian(position, field, domain.period, kernel.re, kernel.n0,
+                                       kernel.lam))
+
+
+def kinds_and_normals(position):
+    """Fluid above z = 0.02, no-slip below z = 0.01, slip walls (normal +x) in between."""
+    n = len(position)
+    kind = np.full(n, Kind.FLUID, dtype=np.int8)
+    kind[position[:, 2] < 0.02] = Kind.WALL_SLIP
+    kind[position[:, 2] < 0.01] = Kind.WALL_NOSLIP
+    normal = np.zeros((n, 3))
+    normal[kind == Kind.WALL_SLIP] = [1.0, 0.0, 0.0]
+    return kind, normal
+
+
+def test_velocity_gradient_with_walls(disordered):
+    position, domain, kernel, nl = disordered
+    kind, normal = kinds_and_normals(position)
+    rng = np.random.default_rng(7)
+    velocity = rng.normal(size=position.shape)
+    velocity[kind == Kind.WALL_NOSLIP] = 0.0
+    out = np.empty((len(position), 3, 3))
+    velocity_gradient(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
+                      kernel.n0, domain.period, out)
+    ref = oracle.velocity_gradient(position, velocity, kind, normal, domain.period, kernel.re, kernel.n0)
+    assert close(out, ref)
+
+
+def test_viscous_acceleration_with_walls(disordered):
+    position, domain, kernel, nl = disordered
+    kind, normal = kinds_and_normals(position)
+    velocity = np.random.default_rng(8).normal(size=position.shape)
+    velocity[kind != Kind.FLUID] = 0.0
+    out = np.zeros((len(position), 3))
+    add_viscous_acceleration(position, velocity, kind, normal, nl.start, nl.neighbours,
+                             kernel.re, kernel.n0, kernel.lam, domain.period, 1e-3, out)
+    ref = oracle.viscous_acceleration(position, velocity, kind, normal, domain.period, kernel.re,
+                                      kernel.n0, kernel.lam, 1e-3)
+    assert close(out, ref)
+
+
+@pytest.mark.parametrize("form", list(DIV_FORMS))
+def test_tensor_divergence(disordered, form):
+    position, domain, kernel, nl = disordered
+    tensor = np.random.default_rng(9).normal(size=(len(position), 3, 3))
+    out = np.empty((len(position), 3))
+    tensor_divergence(position, tensor, nl.start, nl.neighbours, kernel.re, kernel.n0,
+                      domain.period, DIV_FORMS[form], out)
+    assert close(out, oracle.tensor_divergence(position, tensor, domain.period, kernel.re,
+                                               kernel.n0, form))
+
+
+def test_slip_wall_passes_tangential_velocity():
+    # A fluid particle moving along a slip wall sees no velocity difference tangentially;
+    # its normal velocity is reflected, so only the normal component is damped.
+    from debrismps.operators.wall_velocity import neighbour_velocity
+    velocity = np.array([[2.0, 0.5, -1.0], [0.0, 0.0, 0.0]])
+    kind = np.array([Kind.FLUID, Kind.WALL_SLIP], dtype=np.int8)
+    normal = np.array([[0, 0, 0], [0, 0, 1.0]])
+    assert neighbour_velocity(velocity, kind, normal, 0, 1) == pytest.approx((2.0, 0.5, 1.0))
+    kind[1] = Kind.WALL_NOSLIP
+    assert neighbour_velocity(velocity, kind, normal, 0, 1) == pytest.approx((0.0, 0.0, 0.0))

@@ -1,0 +1,112 @@
+"""The explicit step's pieces against hand-computed results."""
+
+import numpy as np
+import pytest
+
+from debrismps.collision import collision_impulse
+from debrismps.domain import Domain
+from debrismps.kinds import Kind
+from debrismps.operators import KernelConstants
+from debrismps.rheology import Newtonian
+from debrismps.solver.stepper import ExplicitMPS, FluidModel
+from debrismps.solver.timestep import TimeStepLimits
+from debrismps.state import ParticleState
+
+
+def test_collision_conserves_momentum_and_applies_restitution():
+    # Head-on approach along x at 1 m/s each: after the impulse (applied to both) the relative
+    # normal velocity is -e times what it was.
+    e = 0.2
+    d = (0.009, 0.0, 0.0)
+    r2 = 0.009**2
+    du_i = collision_impulse(1.0, 0.3, 0.0, -1.0, 0.3, 0.0, *d, r2, e)
+    du_j = collision_impulse(-1.0, 0.3, 0.0, 1.0, 0.3, 0.0, *(-c for c in d), r2, e)
+    assert np.add(du_i, du_j) == pytest.approx((0.0, 0.0, 0.0))
+    after = (1.0 + du_i[0]) - (-1.0 + du_j[0])
+    assert after == pytest.approx(-e * 2.0)
+    assert du_i[1] == 0.0  # the tangential part is untouched
+
+
+def test_receding_particles_do_not_collide():
+    assert collision_impulse(-1.0, 0, 0, 1.0, 0, 0, 0.009, 0, 0, 0.009**2, 0.2) == (0.0, 0.0, 0.0)
+
+
+def lone_particles(positions, velocities=None, dt=1e-3):
+    state = ParticleState.from_arrays(np.array(positions, float),
+                                      np.full(len(positions), Kind.FLUID), velocity=velocities)
+    domain = Domain((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
+    kernel = KernelConstants.for_lattice(0.01)
+    model = FluidModel(1000.0, 22.0, (0.0, 0.0, -9.81))
+    return ExplicitMPS(state, domain, kernel, Newtonian(1e-6), model,
+                       TimeStepLimits(0.01, 22.0, fixed_dt=dt))
+
+
+def test_isolated_particle_falls_freely():
+    # No neighbours: no pressure, viscosity or collision; symplectic Euler gives
+    # u_n = -g n dt and z_n = -g dt^2 n (n + 1) / 2.
+    stepper = lone_particles([[0.0, 0.0, 0.5]])
+    for _ in range(100):
+        stepper.step()
+    assert stepper.state.velocity[0, 2] == pytest.approx(-9.81 * 0.1, rel=1e-12)
+    assert stepper.state.position[0, 2] == pytest.approx(0.5 - 9.81 * 1e-6 * 100 * 101 / 2, rel=1e-12)
+
+
+def test_symmetric_forms_conserve_momentum():
+    # A compressed, disordered fluid block in free space: with the symmetric pressure form
+    # (p_i + p_j) every pair force is equal and opposite, as are the viscous and collision
+    # terms, so the total momentum stays zero while the block expands.
+    from conftest import jittered_block
+    from dataclasses import replace
+    position = jittered_block((6, 6, 6), d0=0.0095, jitter=0.15)
+    stepper = lone_particles(position, dt=5e-5)
+    stepper.model = replace(stepper.model, body_force=(0.0, 0.0, 0.0))
+    stepper.body_force[:] = 0.0
+    from debrismps.operators.gradient import SUM
+    stepper.form = SUM
+    for _ in range(20):
+        stepper.step()
+    u = stepper.state.velocity
+    assert stepper.state.size == 216
+    assert np.abs(u).max() > 1e-3  # the block does expand
+    assert np.abs(u.sum(axis=0)).max() < 1e-12 * np.abs(u).max() * len(u)
+
+
+def test_time_step_limits():
+    limits = TimeStepLimits(0.01, 22.0)
+    assert limits(0.0, 0.0) == pytest.approx(0.2 * 0.01 / 22.0)
+    assert limits(100.0, 0.0) == pytest.approx(0.2 * 0.01 / 100.0)
+    assert limits(0.0, 1.0) == pytest.approx(0.15 * 1e-4)
+    assert TimeStepLimits(0.01, 22.0, fixed_dt=1e-5)(50.0, 1.0) == 1e-5
+
+
+def channel_stepper(wall: str):
+    from debrismps.case import parse_case
+    from debrismps.run import build_stepper
+    case = parse_case({"geometry": {"type": "channel", "length": 0.06, "width": 0.06,
+                                    "gap": 0.06, "wall": wall},
+                       "particles": {"d0": 0.01}, "rheology": {"kinematic_viscosity": 5e-3},
+                       "gravity": {"magnitude": 0.0}, "time": {"end_time": 0.1}})
+    stepper = build_stepper(case)
+    fluid = stepper.state.kind == Kind.FLUID
+    stepper.state.velocity[fluid, 0] = 0.1
+    return stepper, fluid
+
+
+@pytest.mark.parametrize("wall", ["slip", "noslip"])
+def test_plug_flow_between_slip_and_noslip_plates(wall):
+    # A plug flow between free-slip plates keeps its speed next to the walls (no wall shear);
+    # between no-slip plates the layer next to a wall is slowed by viscosity.
+    stepper, fluid = channel_stepper(wall)
+    for _ in range(200):
+        stepper.step()
+    state = stepper.state
+    fluid = state.kind == Kind.FLUID
+    z = state.position[:, 2]
+    u_near = state.velocity[fluid & (z < 0.01), 0].mean()
+    u_centre = state.velocity[fluid & (z > 0.02) & (z < 0.04), 0].mean()
+    # Sliding over the static wall lattice makes small pressure ripples (~1 % of u here),
+    # far below the viscous wall shear that a no-slip wall adds (~40 % over these steps).
+    if wall == "slip":
+        assert abs(u_near - u_centre) < 0.002
+    else:
+        assert u_near < u_centre - 0.01

@@ -1,0 +1,29 @@
+"""The validation cases at CI resolution against their references (METHOD §6).
+
+Tolerances are those of the engine issue: 5 % for hydrostatics and Poiseuille, 10 % mean
+front error for the dam break (see each module's docstring for why).
+"""
+
+import json
+
+import pytest
+
+from debrismps.cli import main
+from debrismps.validation import dam_break, hydrostatic, poiseuille
+
+
+@pytest.mark.parametrize("module", [hydrostatic, poiseuille, dam_break],
+                         ids=["hydrostatic", "poiseuille", "dam_break"])
+def test_case_within_tolerance(module, tmp_path):
+    result = module.run(tmp_path, progress=False)
+    assert result.details["status"] == "completed"
+    assert result.passed, result.as_dict()
+    assert (tmp_path / result.figure).stat().st_size > 1000
+
+
+def test_validate_command_writes_report(tmp_path):
+    assert main(["validate", "--out", str(tmp_path / "v"), "--only", "operators", "--quiet"]) == 0
+    report = json.loads((tmp_path / "v" / "validation.json").read_text())["cases"]
+    assert [r["name"] for r in report] == ["operators"]
+    assert set(report[0]) >= {"name", "metric", "value", "tolerance", "passed"}
+    assert main(["validate", "--out", str(tmp_path / "w"), "--only", "nonsense"]) == 2
