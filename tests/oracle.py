@@ -80,9 +80,19 @@ def viscous_acceleration(position, velocity, kind, normal, period, re, n0, lam, 
     return out
 
 
-def tensor_divergence(position, tensor, period, re, n0, form="difference"):
+def effective_neighbour_stress(tensor, kind, normal):
+    """tau_j as seen by i, shape (N, N, 3, 3): R tau_i R for slip-wall neighbours."""
+    n = len(tensor)
+    t = np.broadcast_to(tensor[None], (n, n, 3, 3)).copy()
+    for j in np.flatnonzero(kind == 2):
+        reflect = np.eye(3) - 2 * np.outer(normal[j], normal[j])
+        t[:, j] = reflect @ tensor @ reflect
+    return t
+
+
+def tensor_divergence(position, tensor, kind, normal, period, re, n0, form="difference"):
     d, r, w = weights(position, period, re)
     r2 = np.where(r > 0, r**2, 1.0)
     sign = -1.0 if form == "difference" else 1.0
-    t = tensor[None, :, :, :] + sign * tensor[:, None, :, :]
+    t = effective_neighbour_stress(tensor, kind, normal) + sign * tensor[:, None, :, :]
     return DS / n0 * np.einsum("ij,ijab,ijb->ia", w / r2, t, d)

@@ -84,20 +84,22 @@ def test_viscous_acceleration_with_walls(disordered):
 
 
 @pytest.mark.parametrize("form", list(DIV_FORMS))
-def test_tensor_divergence(disordered, form):
+def test_tensor_divergence_with_walls(disordered, form):
     position, domain, kernel, nl = disordered
+    kind, normal = kinds_and_normals(position)
+    normal[kind == Kind.WALL_SLIP] = [0.6, 0.0, 0.8]  # an oblique wall: every term of R tau R
     tensor = np.random.default_rng(9).normal(size=(len(position), 3, 3))
     out = np.empty((len(position), 3))
-    tensor_divergence(position, tensor, nl.start, nl.neighbours, kernel.re, kernel.n0,
-                      domain.period, DIV_FORMS[form], out)
-    assert close(out, oracle.tensor_divergence(position, tensor, domain.period, kernel.re,
-                                               kernel.n0, form))
+    tensor_divergence(position, tensor, kind, normal, nl.start, nl.neighbours, kernel.re,
+                      kernel.n0, domain.period, DIV_FORMS[form], out)
+    assert close(out, oracle.tensor_divergence(position, tensor, kind, normal, domain.period,
+                                               kernel.re, kernel.n0, form))
 
 
 def test_slip_wall_passes_tangential_velocity():
     # A fluid particle moving along a slip wall sees no velocity difference tangentially;
     # its normal velocity is reflected, so only the normal component is damped.
-    from debrismps.operators.wall_velocity import neighbour_velocity
+    from debrismps.operators.wall_rules import neighbour_velocity
     velocity = np.array([[2.0, 0.5, -1.0], [0.0, 0.0, 0.0]])
     kind = np.array([Kind.FLUID, Kind.WALL_SLIP], dtype=np.int8)
     normal = np.array([[0, 0, 0], [0, 0, 1.0]])

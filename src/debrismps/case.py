@@ -14,7 +14,8 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
+                      model_validator)
 
 
 class CaseError(Exception):
@@ -97,7 +98,21 @@ class ChannelGeometry(Section):
         return (self.length, self.width, self.gap)
 
 
-Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry],
+class SlopeLayerGeometry(Section):
+    """A layer of depth ``depth`` on a bed at z = 0 with a free surface, periodic in x and y:
+    with a slope it is the uniform-flow case."""
+
+    type: Literal["slope_layer"]
+    length: Positive
+    width: Positive
+    depth: Positive
+    bed: WallKind = "noslip"
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return (self.length, self.width, self.depth)
+
+
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry],
                      Field(discriminator="type")]
 
 
@@ -113,6 +128,46 @@ class Fluid(Section):
 class NewtonianLaw(Section):
     law: Literal["newtonian"] = "newtonian"
     kinematic_viscosity: float = Field(1e-6, ge=0)  # m^2/s
+
+
+class TsubakiLaw(Section):
+    """The Tsubaki et al. (1982) stony-debris-flow law (METHOD §4); names as in the paper."""
+
+    law: Literal["tsubaki"]
+    beta: Positive = 1.15
+    k_M: Positive = 7.5
+    sigma: Positive = 2650.0  # grain density, kg/m^3
+    d_m: float | None = Field(None, gt=0)  # mean grain diameter, m; default d0
+    C: float = Field(0.4, gt=0, lt=1)  # solids concentration
+    C_star: float = Field(0.55, gt=0, lt=1)  # packing concentration
+    mu: Positive = 0.75  # friction coefficient
+    A: Literal["coulomb", "collision-angle", "shear-only", "custom"] = "coulomb"
+    A_custom: tuple[float, float, float] | None = None  # (A_xz, A_xx, A_zz) for A = "custom"
+    density: Literal["mixture", "water"] = "mixture"  # bulk density for div(tau) and pressure
+    background_viscosity: float = Field(1e-6, ge=0)  # m^2/s
+    stress_pair: Literal["difference", "sum"] = "difference"  # tau_j - tau_i or tau_i + tau_j
+    gamma_dot_max: float | None = Field(None, gt=0)  # cap on |du/dz|, 1/s; off by default
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.C >= self.C_star:
+            raise ValueError(f"C = {self.C} must be below C_star = {self.C_star} "
+                             f"(f(C) diverges at C = C_star)")
+        if self.A == "custom" and self.A_custom is None:
+            raise ValueError('A = "custom" needs A_custom = [A_xz, A_xx, A_zz]')
+        if self.A != "custom" and self.A_custom is not None:
+            raise ValueError(f'A_custom is only read with A = "custom" (A = "{self.A}")')
+        return self
+
+
+def _law_of(value: Any) -> str:
+    if isinstance(value, dict):
+        return value.get("law", "newtonian")
+    return getattr(value, "law", "newtonian")
+
+
+Rheology = Annotated[Union[Annotated[NewtonianLaw, Tag("newtonian")],
+                           Annotated[TsubakiLaw, Tag("tsubaki")]], Discriminator(_law_of)]
 
 
 class Gravity(Section):
@@ -149,15 +204,24 @@ class Output(Section):
 
 
 class Case(Section):
+    """A whole case file."""
+
     case: CaseInfo = CaseInfo()
     geometry: Geometry
     particles: Particles
     fluid: Fluid = Fluid()
-    rheology: NewtonianLaw = NewtonianLaw()
+    rheology: Rheology = NewtonianLaw()
     gravity: Gravity = Gravity()
     numerics: Numerics = Numerics()
     time: Time
     output: Output = Output()
+
+    def bulk_density(self) -> float:
+        """The density of the flowing material: water, or the grain-water mixture."""
+        law = self.rheology
+        if law.law == "tsubaki" and law.density == "mixture":
+            return law.sigma * law.C + self.fluid.density * (1.0 - law.C)
+        return self.fluid.density
 
     @model_validator(mode="after")
     def _resolvable(self):
@@ -178,12 +242,13 @@ class Case(Section):
 def _resolved_lengths(geometry) -> dict[str, float]:
     names = {"tank": ("length", "width", "fluid_depth"),
              "dam_break": ("length", "width", "column_length", "column_height"),
-             "channel": ("length", "width", "gap")}[geometry.type]
+             "channel": ("length", "width", "gap"),
+             "slope_layer": ("length", "width", "depth")}[geometry.type]
     return {n: getattr(geometry, n) for n in names}
 
 
 def _periodic_lengths(geometry) -> dict[str, float]:
-    if geometry.type == "channel":
+    if geometry.type in ("channel", "slope_layer"):
         return {"length": geometry.length, "width": geometry.width}
     return {"width": geometry.width} if geometry.periodic_y else {}
 
@@ -297,8 +362,9 @@ def estimate_particles(case: Case) -> int:
     fx, fy, fz = g.fluid_box()
     fluid = round(fx / d0) * round(fy / d0) * round(fz / d0)
     t = WALL_LAYERS * d0
-    if g.type == "channel":
-        walls = 2 * round(g.length / d0) * round(g.width / d0) * WALL_LAYERS
+    if g.type in ("channel", "slope_layer"):
+        plates = 2 if g.type == "channel" else 1
+        walls = plates * round(g.length / d0) * round(g.width / d0) * WALL_LAYERS
     else:
         wy = 0.0 if g.periodic_y else 2 * t
         outer = (g.length + 2 * t) * (g.width + wy) * (g.height + t)

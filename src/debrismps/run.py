@@ -8,6 +8,7 @@ of its case: nothing here reads global state.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import shutil
@@ -24,7 +25,9 @@ from .io.snapshots import SnapshotWriter
 from .io.timeseries import TimeSeriesWriter
 from .operators.kernel import KernelConstants
 from .progress import ProgressDisplay
-from .rheology import Newtonian, Rheology
+from .operators.divergence import FORMS as DIVERGENCE_FORMS
+from .rheology import Newtonian, Rheology, Tsubaki, TsubakiParameters
+from .rheology.tsubaki import stress_coefficient, tensor_coefficients
 from .solver.simulation import Outcome, Simulation
 from .solver.stepper import ExplicitMPS, FluidModel
 from .solver.timestep import TimeStepLimits
@@ -37,7 +40,13 @@ def build_rheology(case: Case) -> Rheology:
     law = case.rheology
     if law.law == "newtonian":
         return Newtonian(law.kinematic_viscosity)
-    raise CaseError(f"rheology.law = {law.law!r} is not implemented")
+    a_xz, a_xx, a_zz = tensor_coefficients(law.A, law.mu, law.A_custom)
+    d_m = law.d_m if law.d_m is not None else case.particles.d0
+    return Tsubaki(TsubakiParameters(
+        k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
+        a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
+        background_viscosity=law.background_viscosity, form=DIVERGENCE_FORMS[law.stress_pair],
+        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf))
 
 
 def build_stepper(case: Case) -> ExplicitMPS:
@@ -45,7 +54,7 @@ def build_stepper(case: Case) -> ExplicitMPS:
     d0 = case.particles.d0
     n = case.numerics
     kernel = KernelConstants.for_lattice(d0, case.particles.re)
-    model = FluidModel(density=case.fluid.density, sound_speed=n.sound_speed,
+    model = FluidModel(density=case.bulk_density(), sound_speed=n.sound_speed,
                        body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
                        collision_distance=n.collision_distance, restitution=n.restitution)
     limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,

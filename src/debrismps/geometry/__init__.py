@@ -14,6 +14,8 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
     d0 = case.particles.d0
     if g.type == "channel":
         return build_channel(g.length, g.width, g.gap, d0, g.wall)
+    if g.type == "slope_layer":
+        return build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False)
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
 
 

@@ -1,4 +1,5 @@
-"""Fluid between two parallel plates at z = 0 and z = gap, periodic in x and y."""
+"""Plate geometries, periodic in x and y: fluid between two plates at z = 0 and z = gap
+(``channel``), or a layer of fluid on one plate with a free surface (``slope_layer``)."""
 
 from __future__ import annotations
 
@@ -12,13 +13,13 @@ from .tank import WALL_LAYERS
 
 
 def build_channel(length: float, width: float, gap: float, d0: float,
-                  wall: str) -> tuple[ParticleState, Domain]:
+                  wall: str, upper_plate: bool = True) -> tuple[ParticleState, Domain]:
     nx, ny, nz = lattice_counts((length, width, gap), d0)
     t = WALL_LAYERS
     fluid = cell_centres((range(nx), range(ny), range(nz)), d0)
     lower_plate = cell_centres((range(nx), range(ny), range(-t, 0)), d0)
-    upper_plate = cell_centres((range(nx), range(ny), range(nz, nz + t)), d0)
-    walls = np.concatenate([lower_plate, upper_plate])
+    upper = cell_centres((range(nx), range(ny), range(nz, nz + t)), d0)
+    walls = np.concatenate([lower_plate, upper]) if upper_plate else lower_plate
     wall_kind = Kind.WALL_SLIP if wall == "slip" else Kind.WALL_NOSLIP
     normals = np.zeros_like(walls)
     if wall_kind == Kind.WALL_SLIP:
@@ -29,5 +30,6 @@ def build_channel(length: float, width: float, gap: float, d0: float,
         ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals),
     ])
     margin = (t + 1) * d0
-    domain = Domain((0.0, 0.0, -margin), (nx * d0, ny * d0, nz * d0 + margin), (True, True, False))
+    top = nz * d0 + margin if upper_plate else 3.0 * nz * d0 + margin  # room for a free surface
+    domain = Domain((0.0, 0.0, -margin), (nx * d0, ny * d0, top), (True, True, False))
     return state, domain

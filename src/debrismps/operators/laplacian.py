@@ -6,7 +6,7 @@ from numba import njit, prange
 from ..kinds import FLUID
 from .kernel import DIMENSIONS, weight
 from .pair import pair_vector
-from .wall_velocity import neighbour_velocity
+from .wall_rules import neighbour_velocity
 
 
 @njit(parallel=True, fastmath=True, cache=True)

@@ -9,7 +9,7 @@ from numba import njit, prange
 
 from .kernel import DIMENSIONS, weight
 from .pair import pair_vector
-from .wall_velocity import neighbour_velocity
+from .wall_rules import neighbour_velocity
 
 
 @njit(parallel=True, fastmath=True, cache=True)

@@ -2,5 +2,6 @@
 
 from .base import Neighbourhood, Rheology
 from .newtonian import Newtonian
+from .tsubaki import Tsubaki, TsubakiParameters
 
-__all__ = ["Neighbourhood", "Rheology", "Newtonian"]
+__all__ = ["Neighbourhood", "Rheology", "Newtonian", "Tsubaki", "TsubakiParameters"]

@@ -39,6 +39,11 @@ class Rheology(ABC):
     def max_kinematic_viscosity(self) -> float:
         """The largest (effective) kinematic viscosity of the last evaluation, m^2/s."""
 
+    @property
+    def neighbour_passes(self) -> int:
+        """How many passes over the neighbour list one evaluation makes (for pair counts)."""
+        return 1
+
     def report(self) -> dict:
         """Numbers worth keeping in ``summary.json``."""
         return {"law": self.name}

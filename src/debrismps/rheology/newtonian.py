@@ -27,5 +27,9 @@ class Newtonian(Rheology):
     def max_kinematic_viscosity(self) -> float:
         return self.kinematic_viscosity
 
+    @property
+    def neighbour_passes(self) -> int:
+        return 1 if self.kinematic_viscosity > 0 else 0
+
     def report(self) -> dict:
         return {"law": self.name, "kinematic_viscosity": self.kinematic_viscosity}

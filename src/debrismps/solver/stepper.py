@@ -157,8 +157,8 @@ class ExplicitMPS:
 
     @property
     def passes_per_step(self) -> int:
-        """Neighbour-list passes per step: viscosity (if any), collision+density, pressure."""
-        return 2 + (1 if self.rheology.max_kinematic_viscosity() > 0 else 0)
+        """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
+        return 2 + self.rheology.neighbour_passes
 
     def _swap_position(self) -> None:
         self.state.position, self._position_work = self._position_work, self.state.position

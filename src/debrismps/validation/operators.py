@@ -75,7 +75,8 @@ def check_operators() -> dict[str, float]:
     tensor = base[None] + np.einsum("abc,nc->nab", slope, position)
     expected = np.einsum("abb->a", slope)
     div = np.empty((n, 3))
-    tensor_divergence(position, tensor, nl.start, nl.neighbours, kernel.re, kernel.n0, period, 0, div)
+    tensor_divergence(position, tensor, kind, np.zeros((n, 3)), nl.start, nl.neighbours,
+                      kernel.re, kernel.n0, period, 0, div)
     errors["divergence_linear"] = np.abs(div[full] - expected).max() / np.abs(expected).max()
     return {k: float(v) for k, v in errors.items()}
 

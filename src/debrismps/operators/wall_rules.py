@@ -1,0 +1,43 @@
+"""What a wall neighbour contributes to the viscous and stress sums (METHOD §3).
+
+Fluid, inlet and no-slip wall particles contribute their own velocity (zero on a fixed wall)
+and their own stress. A free-slip wall particle contributes the fluid particle's own velocity
+and stress mirrored in the wall, u_j := R u_i and tau_j := R tau_i R with R = I - 2 n n, so the
+tangential part passes without shear and the normal part is reflected.
+"""
+
+from numba import njit
+
+from ..kinds import WALL_SLIP
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def neighbour_velocity(velocity, kind, normal, i, j):
+    if kind[j] == WALL_SLIP:
+        nx = normal[j, 0]
+        ny = normal[j, 1]
+        nz = normal[j, 2]
+        un = velocity[i, 0] * nx + velocity[i, 1] * ny + velocity[i, 2] * nz
+        return (velocity[i, 0] - 2.0 * un * nx,
+                velocity[i, 1] - 2.0 * un * ny,
+                velocity[i, 2] - 2.0 * un * nz)
+    return velocity[j, 0], velocity[j, 1], velocity[j, 2]
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def neighbour_stress(tensor, kind, normal, i, j, a, b):
+    """Component (a, b) of the stress neighbour j contributes to particle i's sums."""
+    if kind[j] != WALL_SLIP:
+        return tensor[j, a, b]
+    # (R tau R)_ab = tau_ab - 2 n_a (n . tau)_b - 2 (tau . n)_a n_b + 4 n_a n_b (n . tau . n)
+    n0 = normal[j, 0]
+    n1 = normal[j, 1]
+    n2 = normal[j, 2]
+    na = normal[j, a]
+    nb = normal[j, b]
+    n_tau_b = n0 * tensor[i, 0, b] + n1 * tensor[i, 1, b] + n2 * tensor[i, 2, b]
+    tau_n_a = tensor[i, a, 0] * n0 + tensor[i, a, 1] * n1 + tensor[i, a, 2] * n2
+    n_tau_n = 0.0
+    for c in range(3):
+        n_tau_n += normal[j, c] * (tensor[i, c, 0] * n0 + tensor[i, c, 1] * n1 + tensor[i, c, 2] * n2)
+    return tensor[i, a, b] - 2.0 * na * n_tau_b - 2.0 * tau_n_a * nb + 4.0 * na * nb * n_tau_n
