@@ -77,7 +77,8 @@ def test_viscous_acceleration_with_walls(disordered):
     velocity[kind != Kind.FLUID] = 0.0
     out = np.zeros((len(position), 3))
     add_viscous_acceleration(position, velocity, kind, normal, nl.start, nl.neighbours,
-                             kernel.re, kernel.n0, kernel.lam, domain.period, 1e-3, out)
+                             kernel.re, kernel.n0, kernel.lam, domain.period, 1e-3,
+                             np.flatnonzero(kind == Kind.FLUID), out)
     ref = oracle.viscous_acceleration(position, velocity, kind, normal, domain.period, kernel.re,
                                       kernel.n0, kernel.lam, 1e-3)
     assert close(out, ref)

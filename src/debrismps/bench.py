@@ -2,7 +2,8 @@
 
 The case is a water column a x 2a x a (a = 0.1 m) in a closed tank 4a x a with no-slip walls;
 d0 is chosen to give about the requested particle count (fluid plus walls). After warm-up
-steps (numba compilation, first neighbour builds) a fixed number of steps is timed.
+steps (numba compilation, and enough flow that the neighbour list is rebuilt as in a real run)
+a fixed number of steps is timed.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ def dam_break_case(particles: int, steps: int) -> dict:
 
 
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
-              as_json: bool = False, warmup: int = 20) -> dict:
+              as_json: bool = False, warmup: int = 100) -> dict:
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     case = parse_case(dam_break_case(particles, steps))

@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
     bench.add_argument("--particles", type=_positive_int, default=100_000,
                        help="approximate particle count (default 100000)")
-    bench.add_argument("--steps", type=_positive_int, default=50, help="timed steps (default 50)")
+    bench.add_argument("--steps", type=_positive_int, default=100, help="timed steps (default 100)")
     bench.add_argument("--threads", type=_positive_int, help="numba threads (default: all cores)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
     return parser

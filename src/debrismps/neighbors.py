@@ -135,11 +135,17 @@ class NeighbourList:
     def pair_count(self) -> int:
         return int(self.start[-1])
 
-    def sort_order(self, position: np.ndarray) -> np.ndarray:
-        """Permutation that sorts the particles by cell (stable, so ties keep their order)."""
+    def sort_order(self, position: np.ndarray, group: np.ndarray | None = None) -> np.ndarray:
+        """Permutation that sorts the particles by ``group`` (e.g. fluid first), then by cell.
+
+        Stable, so ties keep their order. Keeping the fluid particles in one contiguous, cell
+        sorted block balances the fluid-only passes between threads.
+        """
         cell = np.empty(position.shape[0], dtype=np.int64)
         g = self.grid
         _cell_index(position, g.lower, g.cell_size, g.shape, cell)
+        if group is not None:
+            cell += group.astype(np.int64) * int(np.prod(g.shape))
         return np.argsort(cell, kind="stable")
 
     def build(self, position: np.ndarray) -> None:

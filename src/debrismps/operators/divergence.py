@@ -9,7 +9,6 @@ stress of particle i (``wall_rules``).
 import numpy as np
 from numba import njit, prange
 
-from ..kinds import FLUID
 from .kernel import DIMENSIONS, weight
 from .pair import pair_vector
 from .wall_rules import neighbour_stress
@@ -59,11 +58,10 @@ def tensor_divergence(position, tensor, kind, normal, start, neighbours, re, n0,
 
 @njit(parallel=True, fastmath=True, cache=True)
 def add_divergence_acceleration(position, tensor, kind, normal, start, neighbours, re, n0,
-                                period, form, inverse_density, out):
-    """out_i += (1/rho) div(tau)_i for fluid particles."""
-    for i in prange(position.shape[0]):
-        if kind[i] != FLUID:
-            continue
+                                period, form, inverse_density, targets, out):
+    """out_i += (1/rho) div(tau)_i for the particles ``targets`` (fluid)."""
+    for t in prange(targets.shape[0]):
+        i = targets[t]
         d0_, d1_, d2_ = divergence_at(position, tensor, kind, normal, start, neighbours, re,
                                       n0, period, form, i)
         out[i, 0] += inverse_density * d0_

@@ -3,7 +3,6 @@
 import numpy as np
 from numba import njit, prange
 
-from ..kinds import FLUID
 from .kernel import DIMENSIONS, weight
 from .pair import pair_vector
 from .wall_rules import neighbour_velocity
@@ -24,12 +23,12 @@ def laplacian_scalar(position, field, start, neighbours, re, n0, lam, period, ou
 
 @njit(parallel=True, fastmath=True, cache=True)
 def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours,
-                             re, n0, lam, period, viscosity, out):
-    """out_i += nu <lap u>_i for fluid particles, walls entering through their velocity rule."""
+                             re, n0, lam, period, viscosity, targets, out):
+    """out_i += nu <lap u>_i for the particles ``targets`` (fluid), walls entering through
+    their velocity rule."""
     scale = viscosity * 2.0 * DIMENSIONS / (lam * n0)
-    for i in prange(position.shape[0]):
-        if kind[i] != FLUID:
-            continue
+    for t in prange(targets.shape[0]):
+        i = targets[t]
         ax = 0.0
         ay = 0.0
         az = 0.0

@@ -25,6 +25,7 @@ class Neighbourhood:
     n0: float
     lam: float
     period: np.ndarray
+    fluid: np.ndarray  # indices of the fluid particles, the ones a rheology accelerates
 
 
 class Rheology(ABC):

@@ -22,7 +22,7 @@ class Newtonian(Rheology):
         nb = neighbourhood
         add_viscous_acceleration(state.position, state.velocity, state.kind, state.normal,
                                  nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                 self.kinematic_viscosity, acceleration)
+                                 self.kinematic_viscosity, nb.fluid, acceleration)
 
     def max_kinematic_viscosity(self) -> float:
         return self.kinematic_viscosity

@@ -126,11 +126,11 @@ class Tsubaki(Rheology):
         self.capped_total += int(capped)
         add_divergence_acceleration(state.position, self._stress, state.kind, state.normal,
                                     nb.start, nb.neighbours, nb.re, nb.n0, nb.period, p.form,
-                                    1.0 / p.density, acceleration)
+                                    1.0 / p.density, nb.fluid, acceleration)
         if p.background_viscosity > 0.0:
             add_viscous_acceleration(state.position, state.velocity, state.kind, state.normal,
                                      nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                     p.background_viscosity, acceleration)
+                                     p.background_viscosity, nb.fluid, acceleration)
 
     def effective_viscosity(self, shear_rate: float) -> float:
         """nu_eff = K0 |A_xz| |du/dz| / rho, m^2/s."""

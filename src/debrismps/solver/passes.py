@@ -71,26 +71,22 @@ def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, pe
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def correct(position, velocity, kind, pressure, start, neighbours, re, n0, period, form,
-            density, dt, position_out, velocity_out):
-    """Steps 6-7: u = u* - dt grad(p)/rho, x = x* + dt (u - u*) for fluid particles."""
-    for i in prange(position.shape[0]):
-        if kind[i] == FLUID:
-            gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period,
-                                     form, i)
-            ax = -gx / density
-            ay = -gy / density
-            az = -gz / density
-            velocity_out[i, 0] = velocity[i, 0] + dt * ax
-            velocity_out[i, 1] = velocity[i, 1] + dt * ay
-            velocity_out[i, 2] = velocity[i, 2] + dt * az
-            position_out[i, 0] = position[i, 0] + dt * dt * ax
-            position_out[i, 1] = position[i, 1] + dt * dt * ay
-            position_out[i, 2] = position[i, 2] + dt * dt * az
-        else:
-            for a in range(3):
-                velocity_out[i, a] = velocity[i, a]
-                position_out[i, a] = position[i, a]
+def correct(position, velocity, pressure, start, neighbours, re, n0, period, form,
+            density, dt, targets, position_out, velocity_out):
+    """Steps 6-7: u = u* - dt grad(p)/rho, x = x* + dt (u - u*) for the particles ``targets``
+    (fluid); the output arrays must already hold x* and u* for every other particle."""
+    for t in prange(targets.shape[0]):
+        i = targets[t]
+        gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period, form, i)
+        ax = -gx / density
+        ay = -gy / density
+        az = -gz / density
+        velocity_out[i, 0] = velocity[i, 0] + dt * ax
+        velocity_out[i, 1] = velocity[i, 1] + dt * ay
+        velocity_out[i, 2] = velocity[i, 2] + dt * az
+        position_out[i, 0] = position[i, 0] + dt * dt * ax
+        position_out[i, 1] = position[i, 1] + dt * dt * ay
+        position_out[i, 2] = position[i, 2] + dt * dt * az
 
 
 @njit(parallel=True, cache=True)  # no fastmath: it must see NaN and infinity

@@ -80,15 +80,16 @@ class ExplicitMPS:
             self.counters.removed_outside += int(np.count_nonzero(outside & (state.kind == Kind.FLUID)))
             state.take(np.flatnonzero(~outside))
         self.domain.wrap(state.position)
-        state.take(self.neighbour_list.sort_order(state.position))
+        state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
         self.neighbour_list.build(state.position)
+        self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
         self._allocate()
 
     @property
     def neighbourhood(self) -> Neighbourhood:
         nl = self.neighbour_list
         return Neighbourhood(nl.start, nl.neighbours, self.kernel.re, self.kernel.n0,
-                             self.kernel.lam, nl.period)
+                             self.kernel.lam, nl.period, self.fluid)
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
@@ -141,8 +142,10 @@ class ExplicitMPS:
         self._swap_velocity()
         t4 = clock()
 
-        correct(s.position, s.velocity, s.kind, s.pressure, nb.start, nb.neighbours, nb.re,
-                nb.n0, nb.period, self.form, m.density, dt, self._position_work,
+        np.copyto(self._position_work, s.position)  # particles that are not fluid keep x*, u*
+        np.copyto(self._velocity_work, s.velocity)
+        correct(s.position, s.velocity, s.pressure, nb.start, nb.neighbours, nb.re, nb.n0,
+                nb.period, self.form, m.density, dt, self.fluid, self._position_work,
                 self._velocity_work)
         self._swap_position()
         self._swap_velocity()
