@@ -96,3 +96,13 @@ def tensor_divergence(position, tensor, kind, normal, period, re, n0, form="diff
     sign = -1.0 if form == "difference" else 1.0
     t = effective_neighbour_stress(tensor, kind, normal) + sign * tensor[:, None, :, :]
     return DS / n0 * np.einsum("ij,ijab,ijb->ia", w / r2, t, d)
+
+
+def variable_viscous_acceleration(position, velocity, kind, normal, period, re, n0, lam,
+                                  viscosity):
+    """div(nu grad u) in the compact form with nu_ij = mean (fluid pairs) or nu_i (walls)."""
+    _, _, w = weights(position, period, re)
+    du = effective_neighbour_velocity(velocity, kind, normal) - velocity[:, None, :]
+    fluid_j = (kind == 0)[None, :]
+    nu = np.where(fluid_j, 0.5 * (viscosity[:, None] + viscosity[None, :]), viscosity[:, None])
+    return 2 * DS / (lam * n0) * np.einsum("ij,ij,ija->ia", nu, w, du)

@@ -27,3 +27,15 @@ def test_validate_command_writes_report(tmp_path):
     assert [r["name"] for r in report] == ["operators"]
     assert set(report[0]) >= {"name", "metric", "value", "tolerance", "passed"}
     assert main(["validate", "--out", str(tmp_path / "w"), "--only", "nonsense"]) == 2
+
+
+@pytest.mark.parametrize("law", ["tsubaki", "newtonian"])
+def test_uniform_flow_on_a_slope(law, tmp_path):
+    # METHOD §5: the dilatant profile within 10 % (of u_s) over the lower 80 % of the depth and
+    # U/u_s within 0.05 of 0.6; the Newtonian film within 5 %.
+    from debrismps.validation import uniform_flow
+    result = uniform_flow.run(tmp_path, progress=False, law=law)
+    assert result.details["status"] == "completed"
+    assert result.passed, result.as_dict()
+    if law == "tsubaki":
+        assert abs(result.details["U_over_u_s"] - 0.6) <= 0.05

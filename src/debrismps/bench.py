@@ -20,9 +20,11 @@ from .run import build_stepper
 COLUMN = 0.1
 
 
-def dam_break_case(particles: int, steps: int) -> dict:
+def dam_break_case(particles: int, rheology: str = "newtonian") -> dict:
+    law = {"law": "newtonian"} if rheology == "newtonian" else {"law": "tsubaki"}
+
     def raw(d0: float) -> dict:
-        return {"case": {"name": "bench_dam_break"},
+        return {"case": {"name": "bench_dam_break"}, "rheology": law,
                 "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
                              "height": 2.5 * COLUMN, "column_length": COLUMN,
                              "column_height": 2 * COLUMN},
@@ -39,10 +41,10 @@ def dam_break_case(particles: int, steps: int) -> dict:
 
 
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
-              as_json: bool = False, warmup: int = 100) -> dict:
+              as_json: bool = False, warmup: int = 100, rheology: str = "newtonian") -> dict:
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    case = parse_case(dam_break_case(particles, steps))
+    case = parse_case(dam_break_case(particles, rheology))
     compile_started = time.perf_counter()
     stepper = build_stepper(case)
     for _ in range(warmup):
@@ -58,6 +60,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
     n = stepper.state.size
     result = {
         "case": "dam_break",
+        "rheology": rheology,
         "particles": n,
         "d0": case.particles.d0,
         "steps": steps,
@@ -74,8 +77,8 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
     if as_json:
         print(json.dumps(result, indent=2))
     else:
-        print(f"dam break, {n} particles (d0 = {case.particles.d0:.4g} m), {steps} steps, "
-              f"{result['threads']} threads")
+        print(f"dam break ({rheology}), {n} particles (d0 = {case.particles.d0:.4g} m), "
+              f"{steps} steps, {result['threads']} threads")
         print(f"  particle-steps/s     {result['particle_steps_per_s']:.3g}")
         print(f"  pair interactions/s  {result['pair_interactions_per_s']:.3g}")
         print(f"  neighbours/particle  {result['neighbour_pairs_per_particle']:.1f} "

@@ -146,6 +146,7 @@ class TsubakiLaw(Section):
     density: Literal["mixture", "water"] = "mixture"  # bulk density for div(tau) and pressure
     background_viscosity: float = Field(1e-6, ge=0)  # m^2/s
     stress_pair: Literal["difference", "sum"] = "difference"  # tau_j - tau_i or tau_i + tau_j
+    shear: Literal["viscosity", "tensor"] = "viscosity"  # how the shear stress is discretised
     gamma_dot_max: float | None = Field(None, gt=0)  # cap on |du/dz|, 1/s; off by default
 
     @model_validator(mode="after")

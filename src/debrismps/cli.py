@@ -68,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="approximate particle count (default 100000)")
     bench.add_argument("--steps", type=_positive_int, default=100, help="timed steps (default 100)")
     bench.add_argument("--threads", type=_positive_int, help="numba threads (default: all cores)")
+    bench.add_argument("--rheology", choices=["newtonian", "tsubaki"], default="newtonian",
+                       help="constitutive law of the dam-break fluid (default newtonian)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
     return parser
 
@@ -85,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "bench":
             from .bench import run_bench
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
-                      as_json=args.json)
+                      as_json=args.json, rheology=args.rheology)
             return 0
     except CaseError as error:
         print(f"debrismps: error: {error}", file=sys.stderr)

@@ -46,7 +46,8 @@ def build_rheology(case: Case) -> Rheology:
         k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
         a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
         background_viscosity=law.background_viscosity, form=DIVERGENCE_FORMS[law.stress_pair],
-        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf))
+        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf,
+        shear=law.shear))
 
 
 def build_stepper(case: Case) -> ExplicitMPS:

@@ -48,3 +48,4 @@ def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours
         out[i, 0] += scale * ax
         out[i, 1] += scale * ay
         out[i, 2] += scale * az
+

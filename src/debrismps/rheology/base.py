@@ -26,6 +26,7 @@ class Neighbourhood:
     lam: float
     period: np.ndarray
     fluid: np.ndarray  # indices of the fluid particles, the ones a rheology accelerates
+    rebuilt: bool = False  # True on the first step after the particles were reordered
 
 
 class Rheology(ABC):

@@ -2,11 +2,22 @@
 
     tau = (pi/6) beta^2 k_M sigma d_m^2 [(C/C*)^2 / (1 - C/C*)] (du/dz)^2 A = K0 (du/dz)^2 A
 
-evaluated at every fluid and no-slip wall particle from its own shear rate du_x/dz (the
+evaluated at every fluid and no-slip wall particle from its own shear rate g = du_x/dz (the
 bed-normal gradient of the downslope velocity), with the sign of the shear kept:
 tau_xz = tau_zx = K0 A_xz |g| g, tau_xx = K0 A_xx g^2, tau_zz = K0 A_zz g^2, every y
-component 0. Its divergence (MPS tensor divergence) divided by the bulk density is the
-acceleration; a background Newtonian viscosity covers what the law leaves out.
+component 0 (the law is written for the x-z plane). The acceleration is (1/rho) div(tau) plus a
+background Newtonian viscosity nu_w for what the law leaves out.
+
+How the divergence of the shear stress is discretised (``shear``):
+
+* ``"viscosity"`` (default): tau_xz = mu_eff g with mu_eff = K0 |A_xz| |g|, and the shear part of
+  div(tau) is the compact MPS Laplacian with a variable viscosity, div(nu grad u); the normal
+  stresses go through the MPS tensor divergence. The compact Laplacian couples neighbouring
+  particle layers directly.
+* ``"tensor"``: the whole tau goes through the tensor divergence, as the paper writes it. The
+  chain "velocity gradient, then divergence" cannot see a velocity that alternates from one
+  particle layer to the next, so such modes are not damped; in the uniform-flow case they grow
+  until the run fails (docs/tsubaki.md).
 """
 
 from __future__ import annotations
@@ -17,14 +28,16 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..kinds import FLUID, WALL_NOSLIP
-from ..operators.divergence import add_divergence_acceleration
-from ..operators.laplacian import add_viscous_acceleration
-from ..operators.velocity_gradient import velocity_gradient
+from ..kinds import FLUID, WALL_NOSLIP, WALL_SLIP
+from ..operators.kernel import DIMENSIONS, weight
+from ..operators.pair import pair_vector
+from ..operators.shear_rate import shear_rate
+from ..operators.wall_rules import neighbour_stress, neighbour_velocity
 from ..state import ParticleState
 from .base import Neighbourhood, Rheology
 
 PRESETS = ("coulomb", "collision-angle", "shear-only", "custom")
+SHEAR_FORMS = ("viscosity", "tensor")
 
 
 def tensor_coefficients(preset: str, mu: float,
@@ -63,30 +76,108 @@ def tsubaki_stress(gamma_dot, k0, a_xz, a_xx, a_zz):
     return k0 * a_xz * abs(gamma_dot) * gamma_dot, k0 * a_xx * g2, k0 * a_zz * g2
 
 
-@njit(parallel=True, fastmath=True, cache=True)
-def stress_from_shear(grad_u, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, stress):
-    """Fill ``stress`` for fluid and no-slip wall particles; returns (cap uses, max |g| fluid)."""
+@njit(parallel=True, cache=True)
+def stressed_particles(kind, start, neighbours):
+    """Fluid particles, and no-slip wall particles with a fluid particle in their neighbour
+    list: only those need a stress (the list holds every pair the step can bring within re)."""
     n = kind.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        if kind[i] == FLUID:
+            keep[i] = True
+        elif kind[i] == WALL_NOSLIP:
+            for k in range(start[i], start[i + 1]):
+                if kind[neighbours[k]] == FLUID:
+                    keep[i] = True
+                    break
+    return np.flatnonzero(keep)
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
+                      background, targets, stress, viscosity):
+    """Stress and kinematic viscosity nu = K0 |A_xz| |g| / rho + nu_w of the particles
+    ``targets`` from their shear rate; returns (cap uses, largest |g| of a fluid particle).
+
+    Without ``include_shear`` tau_xz is left out of ``stress``: it then acts through
+    ``viscosity`` in the compact Laplacian.
+    """
+    n = targets.shape[0]
     capped = np.zeros(n, dtype=np.int64)
     fluid_rate = np.zeros(n)
-    for i in prange(n):
-        for a in range(3):
-            for b in range(3):
-                stress[i, a, b] = 0.0
-        if kind[i] != FLUID and kind[i] != WALL_NOSLIP:
-            continue
-        g = grad_u[i, 0, 2]
+    for t in prange(n):
+        i = targets[t]
+        g = rate[i]
         if abs(g) > gamma_dot_max:
             g = gamma_dot_max if g > 0 else -gamma_dot_max
-            capped[i] = 1
+            capped[t] = 1
         t_xz, t_xx, t_zz = tsubaki_stress(g, k0, a_xz, a_xx, a_zz)
-        stress[i, 0, 2] = t_xz
-        stress[i, 2, 0] = t_xz
         stress[i, 0, 0] = t_xx
         stress[i, 2, 2] = t_zz
+        if include_shear:
+            stress[i, 0, 2] = t_xz
+            stress[i, 2, 0] = t_xz
+        viscosity[i] = k0 * abs(a_xz) * abs(g) / density + background
         if kind[i] == FLUID:
-            fluid_rate[i] = abs(g)
+            fluid_rate[t] = abs(g)
     return capped.sum(), (fluid_rate.max() if n > 0 else 0.0)
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign):
+    """(tau_ij . r_ij) for one pair; tau_ij = tau_j + sign tau_i, with y components zero
+    except where a slip wall mirrors the stress."""
+    if kind[j] == WALL_SLIP:
+        out0 = 0.0
+        out1 = 0.0
+        out2 = 0.0
+        for b in range(3):
+            d = dx if b == 0 else (dy if b == 1 else dz)
+            out0 += (neighbour_stress(stress, kind, normal, i, j, 0, b) + sign * stress[i, 0, b]) * d
+            out1 += (neighbour_stress(stress, kind, normal, i, j, 1, b) + sign * stress[i, 1, b]) * d
+            out2 += (neighbour_stress(stress, kind, normal, i, j, 2, b) + sign * stress[i, 2, b]) * d
+        return out0, out1, out2
+    t_xx = stress[j, 0, 0] + sign * stress[i, 0, 0]
+    t_xz = stress[j, 0, 2] + sign * stress[i, 0, 2]
+    t_zz = stress[j, 2, 2] + sign * stress[i, 2, 2]
+    return t_xx * dx + t_xz * dz, 0.0, t_xz * dx + t_zz * dz
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours, re, n0, lam,
+                             period, stress, form_sign, inverse_density, viscosity, targets, out):
+    """out_i += (1/rho) div(tau)_i + div(nu grad u)_i for the particles ``targets``, in one
+    neighbour loop: the MPS tensor divergence and the compact variable-viscosity Laplacian
+    (nu_ij: mean of two fluid particles, the fluid particle's own against a wall)."""
+    divergence_scale = inverse_density * DIMENSIONS / n0
+    laplacian_scale = 2.0 * DIMENSIONS / (lam * n0)
+    for t in prange(targets.shape[0]):
+        i = targets[t]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        v0 = 0.0
+        v1 = 0.0
+        v2 = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = neighbours[k]
+            dx, dy, dz, r2 = pair_vector(position, i, j, period)
+            w = weight(np.sqrt(r2), re)
+            if w == 0.0:
+                continue
+            c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign)
+            f = w / r2
+            s0 += f * c0
+            s1 += f * c1
+            s2 += f * c2
+            nu = 0.5 * (viscosity[i] + viscosity[j]) if kind[j] == FLUID else viscosity[i]
+            ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
+            v0 += nu * (ux - velocity[i, 0]) * w
+            v1 += nu * (uy - velocity[i, 1]) * w
+            v2 += nu * (uz - velocity[i, 2]) * w
+        out[i, 0] += divergence_scale * s0 + laplacian_scale * v0
+        out[i, 1] += divergence_scale * s1 + laplacian_scale * v1
+        out[i, 2] += divergence_scale * s2 + laplacian_scale * v2
 
 
 @dataclass(frozen=True)
@@ -97,40 +188,50 @@ class TsubakiParameters:
     a_zz: float
     density: float  # bulk density that divides div(tau), kg/m^3
     background_viscosity: float = 1e-6  # m^2/s
-    form: int = 0  # tensor-divergence pair form (operators.divergence.FORMS)
+    form: int = 0  # tensor-divergence pair form: 0 tau_j - tau_i, 1 tau_j + tau_i
     gamma_dot_max: float = math.inf  # 1/s
+    shear: str = "viscosity"  # see the module docstring
 
 
 class Tsubaki(Rheology):
     name = "tsubaki"
 
     def __init__(self, parameters: TsubakiParameters):
+        if parameters.shear not in SHEAR_FORMS:
+            raise ValueError(f"shear = {parameters.shear!r}; choose from {SHEAR_FORMS}")
         self.parameters = parameters
         self.capped_total = 0
         self.max_shear_rate = 0.0
-        self._grad_u = np.zeros((0, 3, 3))
-        self._stress = np.zeros((0, 3, 3))
+        self._size = -1
+
+    def _allocate(self, state: ParticleState, nb: Neighbourhood) -> None:
+        n = state.size
+        self._rate = np.zeros(n)
+        self._stress = np.zeros((n, 3, 3))
+        self._viscosity = np.full(n, self.parameters.background_viscosity)
+        self._stressed = stressed_particles(state.kind, nb.start, nb.neighbours)
+        self._size = n
 
     def add_acceleration(self, state: ParticleState, neighbourhood: Neighbourhood,
                          acceleration: np.ndarray) -> None:
         p = self.parameters
         nb = neighbourhood
-        if self._grad_u.shape[0] != state.size:
-            self._grad_u = np.empty((state.size, 3, 3))
-            self._stress = np.empty((state.size, 3, 3))
-        velocity_gradient(state.position, state.velocity, state.kind, state.normal, nb.start,
-                          nb.neighbours, nb.re, nb.n0, nb.period, self._grad_u)
-        capped, self.max_shear_rate = stress_from_shear(self._grad_u, state.kind, p.k0, p.a_xz,
-                                                        p.a_xx, p.a_zz, p.gamma_dot_max,
-                                                        self._stress)
+        if nb.rebuilt or self._size != state.size:
+            self._allocate(state, nb)  # the particles were reordered: start from clean arrays
+        shear_rate(state.position, state.velocity, state.kind, state.normal, nb.start,
+                   nb.neighbours, nb.re, nb.n0, nb.period, 0, 2, self._stressed, self._rate)
+        tensor = p.shear == "tensor"
+        capped, self.max_shear_rate = stress_from_shear(
+            self._rate, state.kind, p.k0, p.a_xz, p.a_xx, p.a_zz, p.gamma_dot_max, tensor,
+            p.density, 0.0 if tensor else p.background_viscosity, self._stressed,
+            self._stress, self._viscosity)
+        if tensor:
+            self._viscosity[:] = p.background_viscosity
         self.capped_total += int(capped)
-        add_divergence_acceleration(state.position, self._stress, state.kind, state.normal,
-                                    nb.start, nb.neighbours, nb.re, nb.n0, nb.period, p.form,
-                                    1.0 / p.density, nb.fluid, acceleration)
-        if p.background_viscosity > 0.0:
-            add_viscous_acceleration(state.position, state.velocity, state.kind, state.normal,
-                                     nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                     p.background_viscosity, nb.fluid, acceleration)
+        add_tsubaki_acceleration(state.position, state.velocity, state.kind, state.normal,
+                                 nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
+                                 self._stress, -1.0 if p.form == 0 else 1.0, 1.0 / p.density,
+                                 self._viscosity, nb.fluid, acceleration)
 
     def effective_viscosity(self, shear_rate: float) -> float:
         """nu_eff = K0 |A_xz| |du/dz| / rho, m^2/s."""
@@ -142,13 +243,13 @@ class Tsubaki(Rheology):
 
     @property
     def neighbour_passes(self) -> int:
-        # velocity gradient, stress divergence and, if any, the background viscosity
-        return 2 + (1 if self.parameters.background_viscosity > 0 else 0)
+        return 2  # shear rate; stress divergence fused with the viscous term
 
     def report(self) -> dict:
         p = self.parameters
-        return {"law": self.name, "K0": p.k0, "A_xz": p.a_xz, "A_xx": p.a_xx, "A_zz": p.a_zz,
-                "density": p.density, "background_viscosity": p.background_viscosity,
+        return {"law": self.name, "shear": p.shear, "K0": p.k0, "A_xz": p.a_xz, "A_xx": p.a_xx,
+                "A_zz": p.a_zz, "density": p.density,
+                "background_viscosity": p.background_viscosity,
                 "gamma_dot_max": None if math.isinf(p.gamma_dot_max) else p.gamma_dot_max,
                 "gamma_dot_capped": self.capped_total,
                 "max_shear_rate_last_step": self.max_shear_rate}

@@ -84,12 +84,13 @@ class ExplicitMPS:
         self.neighbour_list.build(state.position)
         self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
         self._allocate()
+        self._rebuilt = True
 
     @property
     def neighbourhood(self) -> Neighbourhood:
         nl = self.neighbour_list
         return Neighbourhood(nl.start, nl.neighbours, self.kernel.re, self.kernel.n0,
-                             self.kernel.lam, nl.period, self.fluid)
+                             self.kernel.lam, nl.period, self.fluid, self._rebuilt)
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
@@ -127,6 +128,7 @@ class ExplicitMPS:
         acceleration = self._acceleration
         acceleration[:] = 0.0
         self.rheology.add_acceleration(s, nb, acceleration)
+        self._rebuilt = False
         t2 = clock()
 
         predict(s.position, s.velocity, s.kind, acceleration, self.body_force, dt,

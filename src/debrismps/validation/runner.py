@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..io.files import write_json
 from ..run import prepare_output
-from . import dam_break, hydrostatic, operators, poiseuille
+from . import dam_break, hydrostatic, operators, poiseuille, uniform_flow
 from ..case import CaseError
 
 CASES = {
@@ -14,6 +14,8 @@ CASES = {
     "hydrostatic": hydrostatic.run,
     "poiseuille": poiseuille.run,
     "dam_break": dam_break.run,
+    "uniform_tsubaki": uniform_flow.run,
+    "film_newtonian": uniform_flow.run_newtonian,
 }
 
 

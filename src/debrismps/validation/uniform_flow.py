@@ -1,0 +1,112 @@
+"""Steady uniform flow down a slope against the analytic profiles (METHOD §5).
+
+A layer on a no-slip bed, periodic along and across the slope, with a free surface.
+* Tsubaki (dilatant) law: u(z) = (2/3) G [h^1.5 - (h - z)^1.5], G = sqrt(rho g sin(theta)/K),
+  K = K0 A_xz, and U / u_s = 0.6.
+* Newtonian film: u(z) = (g sin(theta) / nu) (h z - z^2 / 2).
+As in the Poiseuille case, the no-slip plane is the first wall-particle layer, d0/2 below the
+nominal bed, so z is measured from it and h = depth + d0/2. The velocity u_x is averaged over
+layers one d0 thick and over the last AVERAGE_OVER seconds. Metric: the largest layer error in
+the lower 80 % of the depth relative to the analytic surface velocity u_s (a relative error
+against the local u(z) is ill-conditioned at the bed, where u -> 0; it is reported as well).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..kinds import Kind  # noqa: E402
+from ..run import build_rheology  # noqa: E402
+from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
+
+AVERAGE_OVER = 0.2  # s
+LOWER_FRACTION = 0.8
+MEAN_TO_SURFACE = 0.6  # U / u_s of the dilatant profile
+MEAN_TOLERANCE = 0.05
+
+
+def dilatant_profile(z: np.ndarray, depth: float, g_factor: float) -> np.ndarray:
+    return 2.0 / 3.0 * g_factor * (depth**1.5 - np.clip(depth - z, 0.0, None) ** 1.5)
+
+
+def film_profile(z: np.ndarray, depth: float, gravity_along: float, nu: float) -> np.ndarray:
+    return gravity_along / nu * (depth * z - z**2 / 2)
+
+
+def measured_profile(case_name: str, progress: bool, d0: float | None):
+    case = example_case(case_name, {"particles": {"d0": d0}} if d0 else None)
+    d0 = case.particles.d0
+    nominal = round(case.geometry.depth / d0) * d0
+    edges = np.arange(0.0, nominal + 2 * d0, d0)
+    total = np.zeros(len(edges) - 1)
+    samples = [0]
+    sim = simulation_for(case, progress)
+
+    def accumulate(s) -> None:
+        if s.time < case.time.end_time - AVERAGE_OVER:
+            return
+        st = s.state
+        fluid = st.kind == Kind.FLUID
+        total[:] += np.nan_to_num(binned_mean(st.velocity[fluid, 0], st.position[fluid, 2], edges))
+        samples[0] += 1
+
+    sim.every(0.01, accumulate)
+    outcome = sim.run()
+    profile = total / max(samples[0], 1)
+    layers = round(nominal / d0)
+    z = 0.5 * (edges[1:] + edges[:-1])[:layers] + 0.5 * d0  # from the no-slip plane
+    return case, outcome, z, profile[:layers], nominal + 0.5 * d0
+
+
+def run(out: Path, progress: bool = True, d0: float | None = None, law: str = "tsubaki") -> CaseResult:
+    name = "uniform_tsubaki" if law == "tsubaki" else "film_newtonian"
+    case, outcome, z, u, depth = measured_profile(name, progress, d0)
+    gravity_along = case.gravity.magnitude * np.sin(np.radians(case.gravity.slope_deg))
+    fine = np.linspace(0.0, depth, 200)
+    if law == "tsubaki":
+        p = build_rheology(case).parameters
+        g_factor = np.sqrt(p.density * gravity_along / (p.k0 * p.a_xz))
+        exact, curve = dilatant_profile(z, depth, g_factor), dilatant_profile(fine, depth, g_factor)
+        tolerance = 0.10
+    else:
+        nu = case.rheology.kinematic_viscosity
+        exact, curve = film_profile(z, depth, gravity_along, nu), film_profile(fine, depth, gravity_along, nu)
+        tolerance = 0.05
+    surface = curve[-1]
+    lower = z <= LOWER_FRACTION * depth
+    error = float(np.max(np.abs(u - exact)[lower]) / surface)
+    local = (np.abs(u - exact) / exact)[lower]
+    mean_ratio = float(np.mean(u) / u[-1])
+    ok = outcome.status == "completed"
+    details = {"error_over_u_s": error, "local_relative_errors": local.tolist(),
+               "u_s_exact": float(surface), "u_top_layer": float(u[-1]),
+               "U_over_u_s": mean_ratio, "d0": case.particles.d0, "status": outcome.status}
+    value = error if ok else float("nan")
+    if law == "tsubaki":
+        details["G"] = float(g_factor)
+        if abs(mean_ratio - MEAN_TO_SURFACE) > MEAN_TOLERANCE:
+            value = max(value, float("inf"))  # fail: the shape of the profile is wrong
+
+    png = figure_path(out, name)
+    fig, ax = plt.subplots(figsize=(5.0, 4.2), constrained_layout=True)
+    ax.plot(curve, fine * 1e3, "k-", label="analytic")
+    ax.plot(u, z * 1e3, "o", color="tab:blue", ms=5, label="MPS, time-averaged layers")
+    ax.axhline(LOWER_FRACTION * depth * 1e3, color="0.6", ls=":", lw=1, label="judged below")
+    ax.set_xlabel("u_x [m/s]")
+    ax.set_ylabel("z from the no-slip plane [mm]")
+    ax.set_title(f"{name}: max error {100 * error:.1f} % of u_s")
+    ax.legend(fontsize=8)
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    metric = "max layer error / u_s, lower 80 %" + (", and |U/u_s - 0.6| <= 0.05" if law == "tsubaki" else "")
+    return CaseResult(name, metric, value, tolerance, details=details, figure=png.name)
+
+
+def run_newtonian(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult:
+    return run(out, progress, d0, law="newtonian")
