@@ -112,8 +112,50 @@ class SlopeLayerGeometry(Section):
         return (self.length, self.width, self.depth)
 
 
-Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry],
+class FlumeGeometry(Section):
+    """The paper's straight flume: bed z = 0, side walls y = 0 and y = width, inflow plane
+    x = 0, outflow past x = length; fed by the ``[inflow]`` section."""
+
+    type: Literal["flume"]
+    length: Positive
+    width: Positive
+    side_wall_height: Positive
+    bed: WallKind = "noslip"
+    side_walls: WallKind = "slip"
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return (0.0, 0.0, 0.0)  # no fluid at t = 0: it enters through the inflow
+
+
+Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry,
+                           FlumeGeometry],
                      Field(discriminator="type")]
+
+
+class Inflow(Section):
+    """Inlet conveyor at x = 0 moving at ``velocity``; give exactly one of ``discharge``,
+    ``depth`` or ``hydrograph`` (a CSV file of time [s], discharge [m^3/s])."""
+
+    velocity: Positive  # m/s
+    discharge: float | None = Field(None, gt=0)  # m^3/s
+    depth: float | None = Field(None, gt=0)  # m
+    hydrograph: str | None = None  # path, relative to the case file
+    layers: int = Field(4, ge=3, le=20)  # inlet lattice layers upstream of x = 0
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        given = [k for k in ("discharge", "depth", "hydrograph") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of discharge, depth or hydrograph"
+                             + (f" (got {', '.join(given)})" if given else ""))
+        return self
+
+
+class Measurements(Section):
+    gauges: tuple[float, ...] = ()  # x of gauge stations (depth, mean velocity), m
+    profile_station: float | None = None  # x of the velocity-profile station, m
+    profile_times: tuple[float, ...] = ()  # s
+    planview_times: tuple[float, ...] = ()  # s
 
 
 class Particles(Section):
@@ -216,6 +258,8 @@ class Case(Section):
     numerics: Numerics = Numerics()
     time: Time
     output: Output = Output()
+    inflow: Inflow | None = None
+    measurements: Measurements = Measurements()
 
     def bulk_density(self) -> float:
         """The density of the flowing material: water, or the grain-water mixture."""
@@ -223,6 +267,40 @@ class Case(Section):
         if law.law == "tsubaki" and law.density == "mixture":
             return law.sigma * law.C + self.fluid.density * (1.0 - law.C)
         return self.fluid.density
+
+    def inflow_hydrograph(self):
+        """The inflow discharge as a function of time (``boundaries.Hydrograph``)."""
+        from .boundaries.inflow import Hydrograph
+        f = self.inflow
+        if f.hydrograph is not None:
+            return Hydrograph.from_csv(Path(f.hydrograph))
+        width = round(self.geometry.width / self.particles.d0) * self.particles.d0
+        discharge = f.discharge if f.discharge is not None else f.depth * f.velocity * width
+        return Hydrograph.constant(discharge)
+
+    @model_validator(mode="after")
+    def _flume_and_inflow(self):
+        g = self.geometry
+        if (g.type == "flume") != (self.inflow is not None):
+            raise ValueError("a flume needs an [inflow] section, and only a flume takes one"
+                             f" (geometry.type = {g.type!r})")
+        if self.inflow is None:
+            return self
+        try:
+            hydrograph = self.inflow_hydrograph()
+        except (OSError, ValueError) as error:
+            raise ValueError(f"inflow.hydrograph: {error}") from None
+        d0 = self.particles.d0
+        width = round(g.width / d0) * d0
+        depth = hydrograph.peak / (self.inflow.velocity * width)
+        if depth > g.side_wall_height:
+            raise ValueError(f"the inflow is {depth:.4g} m deep (discharge {hydrograph.peak:.4g} "
+                             f"m^3/s at {self.inflow.velocity} m/s over {width:.4g} m), deeper than "
+                             f"geometry.side_wall_height = {g.side_wall_height} m")
+        if depth < d0:
+            raise ValueError(f"the inflow is {depth:.3g} m deep, less than one particle "
+                             f"(d0 = {d0} m)")
+        return self
 
     @model_validator(mode="after")
     def _resolvable(self):
@@ -244,14 +322,15 @@ def _resolved_lengths(geometry) -> dict[str, float]:
     names = {"tank": ("length", "width", "fluid_depth"),
              "dam_break": ("length", "width", "column_length", "column_height"),
              "channel": ("length", "width", "gap"),
-             "slope_layer": ("length", "width", "depth")}[geometry.type]
+             "slope_layer": ("length", "width", "depth"),
+             "flume": ("length", "width", "side_wall_height")}[geometry.type]
     return {n: getattr(geometry, n) for n in names}
 
 
 def _periodic_lengths(geometry) -> dict[str, float]:
     if geometry.type in ("channel", "slope_layer"):
         return {"length": geometry.length, "width": geometry.width}
-    return {"width": geometry.width} if geometry.periodic_y else {}
+    return {"width": geometry.width} if getattr(geometry, "periodic_y", False) else {}
 
 
 # --- loading -------------------------------------------------------------------------------
@@ -347,6 +426,9 @@ def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) 
     for dotted, value in (overrides or {}).items():
         if value is not None:
             set_override(raw, dotted, value)
+    inflow = raw.get("inflow")
+    if isinstance(inflow, dict) and isinstance(inflow.get("hydrograph"), str):
+        inflow["hydrograph"] = str((path.parent / inflow["hydrograph"]).resolve())
     return parse_case(raw, source=f"case file {str(path)!r}")
 
 
@@ -363,6 +445,14 @@ def estimate_particles(case: Case) -> int:
     fx, fy, fz = g.fluid_box()
     fluid = round(fx / d0) * round(fy / d0) * round(fz / d0)
     t = WALL_LAYERS * d0
+    if g.type == "flume":
+        inflow = case.inflow
+        depth = (inflow.depth if inflow.depth is not None
+                 else (inflow.discharge or 0.1) / (inflow.velocity * g.width))
+        fluid = round(g.length * g.width * min(depth, g.side_wall_height) / d0**3)
+        t = WALL_LAYERS * d0
+        walls = round(g.length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height) / d0**3)
+        return int(fluid + walls)
     if g.type in ("channel", "slope_layer"):
         plates = 2 if g.type == "channel" else 1
         walls = plates * round(g.length / d0) * round(g.width / d0) * WALL_LAYERS

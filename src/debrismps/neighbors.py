@@ -64,10 +64,14 @@ def _neighbour_cell(c, offset, n, periodic):
 
 @njit(parallel=True, fastmath=True, cache=True)
 def _scan_pairs(position, cell, cell_start, by_cell, shape, offsets, offset_count, period, cutoff,
-                start, neighbours, fill):
-    """Count (fill=False) or write (fill=True) the neighbours of every particle."""
+                include, start, neighbours, fill):
+    """Count (fill=False) or write (fill=True) the neighbours of the particles ``include``."""
     cutoff2 = cutoff * cutoff
     for i in prange(position.shape[0]):
+        if not include[i]:
+            if not fill:
+                start[i + 1] = 0
+            continue
         c = cell[i]
         cz = c % shape[2]
         cy = (c // shape[2]) % shape[1]
@@ -148,8 +152,13 @@ class NeighbourList:
             cell += group.astype(np.int64) * int(np.prod(g.shape))
         return np.argsort(cell, kind="stable")
 
-    def build(self, position: np.ndarray) -> None:
-        """Build the list for ``position`` (any order; sorted by cell is faster)."""
+    def build(self, position: np.ndarray, moving: np.ndarray | None = None) -> None:
+        """Build the list for ``position`` (any order; sorted by cell is faster).
+
+        With a ``moving`` mask, only moving particles and the fixed ones within the cutoff of
+        a moving particle get a list: a fixed particle farther away cannot come within ``re``
+        of anything before the next rebuild, so it takes part in no sum (``self.active``).
+        """
         g = self.grid
         n = position.shape[0]
         cell = np.empty(n, dtype=np.int64)
@@ -158,18 +167,28 @@ class NeighbourList:
         counts = np.bincount(cell, minlength=int(np.prod(g.shape)))
         cell_start = np.zeros(counts.size + 1, dtype=np.int64)
         np.cumsum(counts, out=cell_start[1:])
-        start = np.zeros(n + 1, dtype=np.int64)
-        empty = np.zeros(0, dtype=np.int32)
-        _scan_pairs(position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count, self.period,
-                    self.cutoff, start, empty, False)
-        np.cumsum(start, out=start)
-        neighbours = np.empty(start[-1], dtype=np.int32)
-        _scan_pairs(position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count, self.period,
-                    self.cutoff, start, neighbours, True)
-        self.start = start
-        self.neighbours = neighbours
+        grid = (position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count,
+                self.period, self.cutoff)
+        if moving is None:
+            active = np.ones(n, dtype=np.bool_)
+        else:
+            start, neighbours = self._lists(grid, moving)
+            active = moving.copy()
+            active[neighbours] = True
+        self.start, self.neighbours = self._lists(grid, active)
+        self.active = active
         self.reference = position.copy()
         self.builds += 1
+
+    @staticmethod
+    def _lists(grid, include):
+        n = grid[0].shape[0]
+        start = np.zeros(n + 1, dtype=np.int64)
+        _scan_pairs(*grid, include, start, np.zeros(0, dtype=np.int32), False)
+        np.cumsum(start, out=start)
+        neighbours = np.empty(start[-1], dtype=np.int32)
+        _scan_pairs(*grid, include, start, neighbours, True)
+        return start, neighbours
 
     def needs_rebuild(self, position: np.ndarray, advance: float) -> bool:
         """True if two particles could come within ``re`` without being listed.

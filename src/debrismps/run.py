@@ -15,9 +15,13 @@ import shutil
 from pathlib import Path
 
 import numba
+import numpy as np
 
 from . import __version__
 from .analysis.front import front_position
+from .analysis.gauges import gauge_reading, velocity_profile
+from .boundaries import Inflow, Outflow
+from .kinds import Kind
 from .case import Case, CaseError
 from .geometry import build
 from .io.files import write_json
@@ -32,8 +36,8 @@ from .solver.simulation import Outcome, Simulation
 from .solver.stepper import ExplicitMPS, FluidModel
 from .solver.timestep import TimeStepLimits
 
-TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "removed_outside", "max_speed",
-                      "kinetic_energy", "front_x"]
+TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "released",
+                      "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
 
 
 def build_rheology(case: Case) -> Rheology:
@@ -50,8 +54,22 @@ def build_rheology(case: Case) -> Rheology:
         shear=law.shear))
 
 
+def build_boundaries(case: Case, state):
+    """Inflow and outflow of a flume; returns (state with the inlet conveyor, boundaries)."""
+    if case.inflow is None:
+        return state, ()
+    d0 = case.particles.d0
+    width = round(case.geometry.width / d0) * d0
+    length = round(case.geometry.length / d0) * d0
+    inflow = Inflow(case.inflow_hydrograph(), case.inflow.velocity, width, d0,
+                    layers=case.inflow.layers)
+    state = state.extended(inflow.initial_particles(first_id=state.size))
+    return state, (inflow, Outflow(length))
+
+
 def build_stepper(case: Case) -> ExplicitMPS:
     state, domain = build(case)
+    state, boundaries = build_boundaries(case, state)
     d0 = case.particles.d0
     n = case.numerics
     kernel = KernelConstants.for_lattice(d0, case.particles.re)
@@ -61,7 +79,7 @@ def build_stepper(case: Case) -> ExplicitMPS:
     limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
                             n.courant_viscous, n.fixed_dt)
     return ExplicitMPS(state, domain, kernel, build_rheology(case), model, limits,
-                       skin=n.neighbour_skin)
+                       skin=n.neighbour_skin, boundaries=boundaries)
 
 
 def prepare_output(out: Path, force: bool) -> Path:
@@ -89,11 +107,64 @@ def measure(sim: Simulation, dt: float = 0.0) -> dict:
     max_speed, speed2 = stepper.speed_stats()
     mass = stepper.model.density * stepper.kernel.d0 ** 3
     counts = state.counts()
+    inflow = boundary(stepper, Inflow)
+    outflow = boundary(stepper, Outflow)
     return {"t": sim.time, "step": stepper.counters.steps, "dt": dt,
             "n_fluid": counts["fluid"], "n_wall": counts["wall_noslip"] + counts["wall_slip"],
+            "n_inlet": counts["inlet"], "released": inflow.released if inflow else 0,
+            "outflow": outflow.removed if outflow else 0,
             "removed_outside": stepper.counters.removed_outside, "max_speed": max_speed,
             "kinetic_energy": 0.5 * mass * speed2,
             "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
+
+
+def boundary(stepper: ExplicitMPS, kind: type):
+    return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
+
+
+def add_measurements(sim: Simulation, case: Case, out: Path, interval: float) -> list:
+    """Gauges, velocity profiles and plan views of ``[measurements]``; returns the writers."""
+    m = case.measurements
+    d0 = case.particles.d0
+    width = round(case.geometry.width / d0) * d0
+    writers = []
+    if m.gauges:
+        gauges = TimeSeriesWriter(out / "gauges.csv", ["t", "x", "depth", "mean_velocity"])
+        writers.append(gauges)
+
+        def read_gauges(s: Simulation) -> None:
+            for x in m.gauges:
+                depth, velocity = gauge_reading(s.state, x, d0, width)
+                gauges.append({"t": s.time, "x": x, "depth": depth, "mean_velocity": velocity})
+
+        sim.every(interval, read_gauges)
+    if m.profile_station is not None and m.profile_times:
+        profiles = TimeSeriesWriter(out / "profiles.csv",
+                                    ["t", "x", "z", "u_x", "particles", "surface"])
+        writers.append(profiles)
+        top = getattr(case.geometry, "side_wall_height", None) or 1.0
+
+        def read_profile(s: Simulation) -> None:
+            z, u, count, surface = velocity_profile(s.state, m.profile_station, d0, top)
+            for zi, ui, ci in zip(z, u, count):
+                if ci:
+                    profiles.append({"t": s.time, "x": m.profile_station, "z": zi, "u_x": ui,
+                                     "particles": int(ci), "surface": surface})
+
+        sim.at_times(m.profile_times, read_profile)
+    if m.planview_times:
+        (out / "planview").mkdir(exist_ok=True)
+
+        def save_planview(s: Simulation) -> None:
+            st = s.state
+            fluid = st.kind == Kind.FLUID
+            np.savez_compressed(out / "planview" / f"t_{s.time:08.4f}.npz", time=s.time,
+                                x=st.position[fluid, 0], y=st.position[fluid, 1],
+                                z=st.position[fluid, 2],
+                                speed=np.linalg.norm(st.velocity[fluid], axis=1))
+
+        sim.at_times(m.planview_times, save_planview)
+    return writers
 
 
 def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = True,
@@ -116,11 +187,15 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
         series.append(measure(s, s.time - last_time[0]))
         last_time[0] = s.time
 
-    sim.every(case.output.timeseries_interval or case.output.interval / 10, record)
+    interval = case.output.timeseries_interval or case.output.interval / 10
+    sim.every(interval, record)
+    writers = add_measurements(sim, case, out, interval)
     summary: dict = {}
 
     def finish(s: Simulation, outcome: Outcome) -> None:
         series.close()
+        for writer in writers:
+            writer.close()
         summary.update(make_summary(s, outcome))
         write_json(out / "summary.json", summary)
 
@@ -139,6 +214,13 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
     wall = max(sim.wall_time_s, 1e-12)
     particles = stepper.state.counts()
     particles["removed_outside"] = counters.removed_outside
+    inflow, outflow = boundary(stepper, Inflow), boundary(stepper, Outflow)
+    if inflow is not None:
+        particles["released"] = inflow.released
+        particles["released_volume_m3"] = inflow.released_volume()
+        particles["inflow_volume_m3"] = inflow.hydrograph.volume(sim.time)
+    if outflow is not None:
+        particles["outflow"] = outflow.removed
     total = stepper.state.size
     return {
         "status": outcome.status,

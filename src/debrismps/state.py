@@ -42,6 +42,11 @@ class ParticleState:
         merged.id = np.arange(merged.size, dtype=np.int64)
         return merged
 
+    def extended(self, extra: "ParticleState") -> "ParticleState":
+        """This state with ``extra``'s particles appended (identities kept)."""
+        return ParticleState(**{f.name: np.concatenate([getattr(self, f.name), getattr(extra, f.name)])
+                                for f in fields(ParticleState)})
+
     @property
     def size(self) -> int:
         return self.position.shape[0]

@@ -6,6 +6,7 @@ from ..case import Case
 from ..domain import Domain
 from ..state import ParticleState
 from .channel import build_channel
+from .flume import build_flume
 from .tank import build_tank
 
 
@@ -14,9 +15,12 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
     d0 = case.particles.d0
     if g.type == "channel":
         return build_channel(g.length, g.width, g.gap, d0, g.wall)
+    if g.type == "flume":
+        x_back = -case.inflow.layers * d0
+        return build_flume(g.length, g.width, g.side_wall_height, d0, x_back, g.bed, g.side_walls)
     if g.type == "slope_layer":
         return build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False)
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
 
 
-__all__ = ["build", "build_tank", "build_channel"]
+__all__ = ["build", "build_tank", "build_channel", "build_flume"]

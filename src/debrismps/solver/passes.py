@@ -9,7 +9,7 @@ from numba import njit, prange
 
 from ..collision import collision_impulse
 from ..equation_of_state import pressure_from_number_density
-from ..kinds import FLUID
+from ..kinds import FLUID, INLET
 from ..operators.gradient import gradient_at
 from ..operators.kernel import weight
 from ..operators.pair import pair_vector
@@ -17,13 +17,18 @@ from ..operators.pair import pair_vector
 
 @njit(parallel=True, fastmath=True, cache=True)
 def predict(position, velocity, kind, acceleration, body_force, dt, position_out, velocity_out):
-    """Steps 2-3: u* = u + dt (a + g), x* = x + dt u* for fluid particles."""
+    """Steps 2-3: u* = u + dt (a + g), x* = x + dt u* for fluid particles; inlet particles
+    move at their prescribed velocity; walls stay."""
     for i in prange(position.shape[0]):
         if kind[i] == FLUID:
             for a in range(3):
                 u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])
                 velocity_out[i, a] = u
                 position_out[i, a] = position[i, a] + dt * u
+        elif kind[i] == INLET:
+            for a in range(3):
+                velocity_out[i, a] = velocity[i, a]
+                position_out[i, a] = position[i, a] + dt * velocity[i, a]
         else:
             for a in range(3):
                 velocity_out[i, a] = velocity[i, a]

@@ -63,6 +63,17 @@ class Simulation:
         """Call ``action(self)`` now and whenever ``interval`` has passed (0: every step)."""
         self.scheduled.append(Scheduled(interval, action, next_time=self.time))
 
+    def at_times(self, times, action: Callable[["Simulation"], None]) -> None:
+        """Call ``action(self)`` at the first step that reaches each of ``times``."""
+        pending = sorted(t for t in times if t <= self.stop_time)
+
+        def fire(sim: "Simulation") -> None:
+            while pending and sim.time >= pending[0] * (1 - 1e-9):
+                pending.pop(0)
+                action(sim)
+
+        self.every(0.0, fire)
+
     def at_end(self, action: Callable[["Simulation", Outcome], None]) -> None:
         self.finalizers.append(action)
 

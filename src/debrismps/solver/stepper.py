@@ -49,7 +49,7 @@ class ExplicitMPS:
 
     def __init__(self, state: ParticleState, domain: Domain, kernel: KernelConstants,
                  rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
-                 skin: float = 0.3, time: float = 0.0):
+                 skin: float = 0.3, time: float = 0.0, boundaries: tuple = ()):
         self.state = state
         self.domain = domain
         self.kernel = kernel
@@ -61,6 +61,9 @@ class ExplicitMPS:
         self.counters = StepCounters()
         self.body_force = np.asarray(model.body_force, dtype=np.float64)
         self.form = FORMS[model.pressure_gradient]
+        # Open boundaries (inflow, outflow): each has ``apply(stepper) -> bool``, called after
+        # every step; True means it added, removed or re-kinded particles.
+        self.boundaries = list(boundaries)
         self._rebuild()
         self._update_density()
 
@@ -78,10 +81,13 @@ class ExplicitMPS:
         outside = self.domain.outside(state.position)
         if outside.any():
             self.counters.removed_outside += int(np.count_nonzero(outside & (state.kind == Kind.FLUID)))
-            state.take(np.flatnonzero(~outside))
+        gone = outside | (state.kind == Kind.REMOVED)
+        if gone.any():
+            state.take(np.flatnonzero(~gone))
         self.domain.wrap(state.position)
         state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
-        self.neighbour_list.build(state.position)
+        moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
+        self.neighbour_list.build(state.position, moving=moving)
         self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
         self._allocate()
         self._rebuilt = True
@@ -153,11 +159,19 @@ class ExplicitMPS:
         self._swap_velocity()
         t5 = clock()
 
-        for name, seconds_spent in zip(PHASES, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
-            seconds[name] += seconds_spent
         self.counters.steps += 1
         self.counters.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
         self.time += dt
+        self.last_dt = dt
+        changed = False
+        for boundary in self.boundaries:
+            changed |= bool(boundary.apply(self))
+        if changed:
+            self._rebuild()
+        t6 = clock()
+        for name, seconds_spent in zip(PHASES, (t1 - t0 + t6 - t5, t2 - t1, t3 - t2, t4 - t3,
+                                                t5 - t4)):
+            seconds[name] += seconds_spent
         return dt
 
     @property

@@ -1,0 +1,168 @@
+"""Inflow boundary (METHOD §3): a conveyor of inlet particles upstream of the plane x = x_in.
+
+Inlet particles sit on a lattice moving at the inflow velocity U. They count in the number
+density and pressure of their neighbours but are not moved by the momentum equation. One that
+crosses x_in becomes fluid; whenever the conveyor has advanced by d0 a new slice (one lattice
+layer across the section) is added at its back.
+
+The discharge may vary in time (a hydrograph): each slice holds the particles of the volume
+Q(t_cross) d0 / U that passes the plane while the slice crosses it, t_cross being the time it
+will reach x_in. Slices are filled bottom-up, row by row, and the particle counts are rounded
+with error diffusion, so the released volume follows the integral of Q to within one particle
+per slice, and never drifts.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..kinds import Kind
+from ..state import ParticleState
+
+
+@dataclass(frozen=True)
+class Hydrograph:
+    """Discharge Q(t) in m^3/s, linear between the given points, constant beyond them."""
+
+    times: np.ndarray
+    discharges: np.ndarray
+
+    @classmethod
+    def constant(cls, discharge: float) -> "Hydrograph":
+        return cls(np.array([0.0]), np.array([float(discharge)]))
+
+    @classmethod
+    def from_csv(cls, path: Path) -> "Hydrograph":
+        """Two columns, time [s] and discharge [m^3/s]; a header line and # comments allowed.
+
+        Raises ValueError naming the line for a bad row, a negative discharge or times that do
+        not increase.
+        """
+        times, values = [], []
+        with open(path, newline="", encoding="utf-8") as stream:
+            for number, row in enumerate(csv.reader(stream), start=1):
+                if not row or row[0].strip().startswith("#"):
+                    continue
+                try:
+                    t, q = (float(v) for v in row[:2])
+                    if len(row) < 2:
+                        raise ValueError
+                except ValueError:
+                    if not times and number == 1:
+                        continue  # a header line
+                    raise ValueError(f"{path}:{number}: expected two numbers 'time, discharge', "
+                                     f"got {','.join(row)!r}") from None
+                if not (np.isfinite(t) and np.isfinite(q)):
+                    raise ValueError(f"{path}:{number}: time and discharge must be finite")
+                if q < 0:
+                    raise ValueError(f"{path}:{number}: discharge {q} m^3/s is negative")
+                if times and t <= times[-1]:
+                    raise ValueError(f"{path}:{number}: time {t} s does not increase")
+                times.append(t)
+                values.append(q)
+        if not times:
+            raise ValueError(f"{path}: no data rows")
+        return cls(np.array(times), np.array(values))
+
+    def __call__(self, t: float) -> float:
+        return float(np.interp(t, self.times, self.discharges))
+
+    def volume(self, t: float) -> float:
+        """Integral of Q from 0 to t, m^3."""
+        grid = np.union1d(np.concatenate([[0.0], self.times[(self.times > 0) & (self.times < t)]]), [t])
+        return float(np.trapezoid([self(s) for s in grid], grid)) if t > 0 else 0.0
+
+    @property
+    def peak(self) -> float:
+        return float(self.discharges.max())
+
+
+class Inflow:
+    def __init__(self, hydrograph: Hydrograph, velocity: float, width: float, d0: float,
+                 x_in: float = 0.0, layers: int = 4):
+        self.hydrograph = hydrograph
+        self.velocity = velocity
+        self.d0 = d0
+        self.x_in = x_in
+        self.layers = layers
+        self.columns = max(1, int(round(width / d0)))
+        self.released = 0
+        self.spawned = 0
+        self._owed = 0.0  # particles owed by the rounding so far (error diffusion)
+        self._back = x_in  # x of the last slice added
+        self._next_id = 0
+
+    @property
+    def back(self) -> float:
+        """Upstream end of the conveyor, for the geometry (bed under the inlet)."""
+        return self.x_in - self.layers * self.d0
+
+    def max_depth(self) -> float:
+        return self.hydrograph.peak / (self.velocity * self.columns * self.d0)
+
+    def _slice(self, x: float, t_cross: float) -> np.ndarray:
+        """Positions of the particles of one slice centred at x."""
+        target = self.hydrograph(t_cross) * self.d0 / self.velocity / self.d0**3 + self._owed
+        count = max(0, int(round(target)))
+        self._owed = target - count
+        rows, rest = divmod(count, self.columns)
+        y = (np.arange(self.columns) + 0.5) * self.d0
+        points = [np.column_stack([np.full(self.columns, x), y, np.full(self.columns, (k + 0.5) * self.d0)])
+                  for k in range(rows)]
+        if rest:
+            chosen = np.round(np.linspace(0, self.columns - 1, rest)).astype(int)
+            points.append(np.column_stack([np.full(rest, x), y[chosen],
+                                           np.full(rest, (rows + 0.5) * self.d0)]))
+        return np.concatenate(points) if points else np.zeros((0, 3))
+
+    def initial_particles(self, first_id: int) -> ParticleState:
+        """The full conveyor at t = 0, slices at x_in - (k + 1/2) d0."""
+        self._next_id = first_id
+        slices = []
+        for k in range(self.layers):
+            x = self.x_in - (k + 0.5) * self.d0
+            slices.append(self._slice(x, (self.x_in - x) / self.velocity))
+        self._back = self.x_in - (self.layers - 0.5) * self.d0
+        return self._particles(np.concatenate(slices))
+
+    def _particles(self, position: np.ndarray) -> ParticleState:
+        n = len(position)
+        velocity = np.zeros((n, 3))
+        velocity[:, 0] = self.velocity
+        state = ParticleState.from_arrays(position, np.full(n, Kind.INLET), velocity=velocity,
+                                          first_id=self._next_id)
+        self._next_id += n
+        self.spawned += n
+        return state
+
+    def apply(self, stepper) -> bool:
+        state = stepper.state
+        changed = False
+        crossed = (state.kind == Kind.INLET) & (state.position[:, 0] >= self.x_in)
+        count = int(np.count_nonzero(crossed))
+        if count:
+            state.kind[crossed] = Kind.FLUID
+            self.released += count
+            changed = True
+        self._back += self.velocity * stepper.last_dt
+        new = []
+        while self._back >= self.x_in - (self.layers - 0.5) * self.d0 + self.d0 - 1e-12:
+            self._back -= self.d0
+            t_cross = stepper.time + (self.x_in - self._back) / self.velocity
+            new.append(self._slice(self._back, t_cross))
+        if new:
+            positions = np.concatenate(new)
+            if len(positions):
+                self._next_id = max(self._next_id, int(state.id.max()) + 1)
+                added = self._particles(positions)
+                stepper.state = state.extended(added)
+                changed = True
+        return changed
+
+    def released_volume(self) -> float:
+        return self.released * self.d0**3
+

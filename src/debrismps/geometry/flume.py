@@ -1,0 +1,49 @@
+"""The inclined flume of the paper (its Figure 1): a straight channel of rectangular section.
+
+In the bed-aligned frame the bed is the plane z = 0 (three no-slip particle layers below it),
+the side walls are the planes y = 0 and y = width (three layers each, free-slip by default),
+the inflow plane is x = 0 and the downstream end x = length, past which particles leave. The
+bed and side walls reach upstream under the inlet conveyor (from ``x_back``) and three layers
+beyond it. The slope enters through gravity only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..domain import Domain
+from ..kinds import Kind
+from ..state import ParticleState
+from .lattice import cell_centres, lattice_counts
+from .tank import WALL_LAYERS
+
+
+def build_flume(length: float, width: float, side_wall_height: float, d0: float, x_back: float,
+                bed: str = "noslip", side_walls: str = "slip") -> tuple[ParticleState, Domain]:
+    nx, ny, nz = lattice_counts((length, width, side_wall_height), d0)
+    t = WALL_LAYERS
+    first = int(np.floor(x_back / d0)) - t
+    x_range = range(first, nx)
+    bed_points = cell_centres((x_range, range(-t, ny + t), range(-t, 0)), d0)
+    left = cell_centres((x_range, range(-t, 0), range(0, nz)), d0)
+    right = cell_centres((x_range, range(ny, ny + t), range(0, nz)), d0)
+    bed_kind = Kind.WALL_SLIP if bed == "slip" else Kind.WALL_NOSLIP
+    side_kind = Kind.WALL_SLIP if side_walls == "slip" else Kind.WALL_NOSLIP
+
+    bed_normal = np.zeros_like(bed_points)
+    if bed_kind == Kind.WALL_SLIP:
+        bed_normal[:, 2] = 1.0
+    left_normal = np.zeros_like(left)
+    right_normal = np.zeros_like(right)
+    if side_kind == Kind.WALL_SLIP:
+        left_normal[:, 1] = 1.0
+        right_normal[:, 1] = -1.0
+    state = ParticleState.concatenate([
+        ParticleState.from_arrays(bed_points, np.full(len(bed_points), bed_kind), normal=bed_normal),
+        ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal),
+        ParticleState.from_arrays(right, np.full(len(right), side_kind), normal=right_normal),
+    ])
+    margin = (t + 1) * d0
+    lower = (first * d0 - margin, -t * d0 - margin, -t * d0 - margin)
+    upper = (nx * d0 + margin, (ny + t) * d0 + margin, nz * d0 + 2 * margin)
+    return state, Domain(lower, upper, (False, False, False))
