@@ -20,9 +20,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# The demo: the paper's flume with water (case b), coarse (d0 = 10 mm), 1 s of flow.
 demo: $(STAMP)
-	$(BIN)/debrismps run examples/dam_break.toml --out demo_output --force
-	@echo "Figures: demo_output/side_view.png, demo_output/timeseries.png;" \
+	$(BIN)/debrismps run examples/flume_water.toml --out demo_output --force --d0 0.01 --end-time 1.0
+	@echo "Figures: demo_output/planview.png, profiles.png, timeseries.png, side_view.png;" \
 	      "ParaView: open demo_output/particles.pvd"
 
 test: $(STAMP)

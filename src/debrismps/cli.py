@@ -63,6 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("--only", nargs="+", metavar="NAME", help="run only these cases")
     validate.add_argument("--quiet", action="store_true", help="no progress line")
 
+    profiles = sub.add_parser("profiles", help="plot the velocity profiles of several runs")
+    profiles.add_argument("runs", type=Path, nargs="+", help="run directories")
+    profiles.add_argument("--time", type=_positive, required=True, help="time of the profile [s]")
+    profiles.add_argument("--png", type=Path, required=True, help="figure to write")
+
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
     bench.add_argument("--particles", type=_positive_int, default=100_000,
                        help="approximate particle count (default 100000)")
@@ -84,6 +89,8 @@ def main(argv: list[str] | None = None) -> int:
             report = run_validation(args.out, only=args.only, force=args.force,
                                     progress=not args.quiet)
             return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
+        if args.command == "profiles":
+            return _profiles(args)
         if args.command == "bench":
             from .bench import run_bench
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
@@ -93,6 +100,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"debrismps: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_USAGE
+
+
+def _profiles(args) -> int:
+    from .plots import plot_profiles
+
+    missing = [str(r) for r in args.runs if not (r / "profiles.csv").is_file()]
+    if missing:
+        raise CaseError(f"no profiles.csv in {', '.join(missing)} (set [measurements] "
+                        f"profile_station and profile_times in the case)")
+    plot_profiles([(r.name, r) for r in args.runs], args.png, time=args.time)
+    print(f"wrote {args.png}")
+    return 0
 
 
 def _run(args) -> int:

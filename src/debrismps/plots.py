@@ -22,7 +22,77 @@ def plot_run(out: Path) -> list[Path]:
     snapshots = sorted((out / "snapshots").glob("particles_*.vtu"))
     if snapshots:
         written.append(plot_side_view([snapshots[0], snapshots[-1]], out / "side_view.png"))
+    planviews = sorted((out / "planview").glob("t_*.npz"))
+    if planviews:
+        written.append(plot_planview(planviews, out / "planview.png"))
+    if (out / "profiles.csv").exists():
+        written.append(plot_profiles([(out.name, out)], out / "profiles.png"))
     return written
+
+
+def plot_planview(paths: list[Path], png_path: Path, vmax: float | None = None,
+                  title: str | None = None) -> Path:
+    """Plan views (x-y) of the fluid particles coloured by speed, one row per time, on one
+    colour scale (like the paper's Figure 2). Each particle shows its speed; where particles
+    overlap in plan the faster one is drawn on top."""
+    frames = [np.load(p) for p in paths]
+    if vmax is None:
+        vmax = max([float(f["speed"].max()) for f in frames if f["speed"].size] + [1e-9])
+    fig, axes = plt.subplots(len(frames), 1, figsize=(11, 0.9 + 0.75 * len(frames)),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    for ax, frame in zip(axes[:, 0], frames):
+        order = np.argsort(frame["speed"])
+        sc = ax.scatter(frame["x"][order], frame["y"][order], c=frame["speed"][order], s=2,
+                        cmap="turbo", vmin=0, vmax=vmax)
+        ax.set_ylabel(f"t = {float(frame['time']):.2f} s\ny [m]", fontsize=8)
+        ax.set_ylim(0, max(0.07, float(frame["y"].max(initial=0.0)) + 0.005))
+    axes[-1, 0].set_xlabel("x [m]")
+    fig.colorbar(sc, ax=axes[:, 0].tolist(), label="speed [m/s]", aspect=30)
+    if title:
+        fig.suptitle(title)
+    fig.savefig(png_path, dpi=130)
+    plt.close(fig)
+    return png_path
+
+
+def read_profiles(run_dir: Path) -> dict[float, dict]:
+    """Velocity profiles of a run, keyed by time: z, u_x and the free-surface level."""
+    data = read_timeseries(Path(run_dir) / "profiles.csv")
+    profiles: dict[float, dict] = {}
+    for t, z, u, surface in zip(data.get("t", []), data.get("z", []), data.get("u_x", []),
+                                data.get("surface", [])):
+        entry = profiles.setdefault(round(t, 6), {"z": [], "u": [], "surface": surface})
+        entry["z"].append(z)
+        entry["u"].append(u)
+    return profiles
+
+
+def plot_profiles(runs: list[tuple[str, Path]], png_path: Path, time: float | None = None) -> Path:
+    """Velocity profiles u_x(z) at the profile station: every run on one plot, at ``time``
+    (the nearest recorded), or every recorded time of a single run; dashed: free surface."""
+    fig, ax = plt.subplots(figsize=(5.2, 4.4), constrained_layout=True)
+    colours = plt.cm.tab10.colors
+    k = 0
+    for label, run_dir in runs:
+        profiles = read_profiles(run_dir)
+        times = sorted(profiles)
+        if time is not None and times:
+            times = [min(times, key=lambda t: abs(t - time))]
+        for t in times:
+            p = profiles[t]
+            colour = colours[k % len(colours)]
+            name = label if len(runs) > 1 else f"t = {t:g} s"
+            ax.plot(p["u"], p["z"], "o-", color=colour, ms=3, label=name)
+            ax.axhline(p["surface"], color=colour, ls="--", lw=0.8)
+            k += 1
+    ax.set_xlabel("u_x [m/s]")
+    ax.set_ylabel("z above the bed [m]")
+    ax.grid(alpha=0.3)
+    if k:
+        ax.legend(fontsize=8)
+    fig.savefig(png_path, dpi=130)
+    plt.close(fig)
+    return png_path
 
 
 def plot_timeseries(csv_path: Path, png_path: Path) -> Path:
