@@ -244,6 +244,8 @@ class Output(Section):
     interval: Positive = 0.05  # s between particle snapshots
     timeseries_interval: float | None = Field(None, gt=0)  # s; default interval / 10
     snapshots: bool = True
+    checkpoint_interval: float | None = Field(None, gt=0)  # s; default 10 x interval
+    checkpoints_kept: int = Field(3, ge=1, le=100)
 
 
 class Case(Section):

@@ -50,8 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a case file")
     run.add_argument("case", type=Path, help="case file (TOML)")
-    run.add_argument("--out", type=Path, required=True, help="output directory")
+    run.add_argument("--out", type=Path, help="output directory")
     run.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    run.add_argument("--resume", type=Path, metavar="DIR",
+                     help="continue the run in DIR from its newest checkpoint")
     run.add_argument("--end-time", type=_positive, help="override time.end_time [s]")
     run.add_argument("--d0", type=_positive, help="override particles.d0 [m]")
     run.add_argument("--quiet", action="store_true", help="no progress line")
@@ -119,11 +121,16 @@ def _run(args) -> int:
     from .run import run_case
 
     case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0})
-    summary = run_case(case, args.out, force=args.force, progress=not args.quiet,
-                       figures=not args.no_figures)
+    if (args.out is None) == (args.resume is None):
+        raise CaseError("give --out DIR for a new run, or --resume DIR to continue one")
+    if args.resume and args.force:
+        raise CaseError("--resume and --force exclude each other: --force would delete the run")
+    out = args.resume or args.out
+    summary = run_case(case, out, force=args.force, progress=not args.quiet,
+                       figures=not args.no_figures, resume=args.resume is not None)
     print(f"{summary['status']}: {summary['message']}; {summary['steps']} steps, "
           f"{summary['wall_time_s']:.1f} s wall, {summary['particle_steps_per_s']:.3g} "
-          f"particle-steps/s; results in {args.out}")
+          f"particle-steps/s; results in {out}")
     return 0 if summary["status"] == "completed" else EXIT_RUN_FAILED
 
 

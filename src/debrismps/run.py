@@ -22,8 +22,9 @@ from .analysis.front import front_position
 from .analysis.gauges import gauge_reading, velocity_profile
 from .boundaries import Inflow, Outflow
 from .kinds import Kind
-from .case import Case, CaseError
+from .case import Case, CaseError, estimate_particles
 from .geometry import build
+from .io.checkpoint import checkpoint_case, newest_checkpoint, read_checkpoint, write_checkpoint
 from .io.files import write_json
 from .io.snapshots import SnapshotWriter
 from .io.timeseries import TimeSeriesWriter
@@ -122,14 +123,16 @@ def boundary(stepper: ExplicitMPS, kind: type):
     return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
 
 
-def add_measurements(sim: Simulation, case: Case, out: Path, interval: float) -> list:
+def add_measurements(sim: Simulation, case: Case, out: Path, interval: float,
+                     resumed_at: float | None = None) -> list:
     """Gauges, velocity profiles and plan views of ``[measurements]``; returns the writers."""
     m = case.measurements
     d0 = case.particles.d0
     width = round(case.geometry.width / d0) * d0
     writers = []
     if m.gauges:
-        gauges = TimeSeriesWriter(out / "gauges.csv", ["t", "x", "depth", "mean_velocity"])
+        gauges = TimeSeriesWriter(out / "gauges.csv", ["t", "x", "depth", "mean_velocity"],
+                                  resume_after=resumed_at)
         writers.append(gauges)
 
         def read_gauges(s: Simulation) -> None:
@@ -140,7 +143,8 @@ def add_measurements(sim: Simulation, case: Case, out: Path, interval: float) ->
         sim.every(interval, read_gauges)
     if m.profile_station is not None and m.profile_times:
         profiles = TimeSeriesWriter(out / "profiles.csv",
-                                    ["t", "x", "z", "u_x", "particles", "surface"])
+                                    ["t", "x", "z", "u_x", "particles", "surface"],
+                                    resume_after=resumed_at)
         writers.append(profiles)
         top = getattr(case.geometry, "side_wall_height", None) or 1.0
 
@@ -167,21 +171,57 @@ def add_measurements(sim: Simulation, case: Case, out: Path, interval: float) ->
     return writers
 
 
+# Keys a resumed run may change: how long it runs and what it writes, not the physics.
+RESUMABLE_CHANGES = ("time", "output")
+
+
+def case_json(case: Case) -> str:
+    return json.dumps(case.model_dump(mode="json"), sort_keys=True)
+
+
+def check_resumable(case: Case, data: dict, out: Path) -> None:
+    before = checkpoint_case(data)
+    now = json.loads(case_json(case))
+    changed = sorted(k for k in set(before) | set(now)
+                     if k not in RESUMABLE_CHANGES and before.get(k) != now.get(k))
+    if changed:
+        raise CaseError(f"--resume {str(out)!r} holds a run of another case: its "
+                        f"{', '.join('[' + k + ']' for k in changed)} differ from this case file")
+
+
 def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = True,
-             figures: bool = True) -> dict:
-    """Run ``case`` and fill ``out``; returns the summary (also written to summary.json)."""
-    out = prepare_output(out, force)
-    write_json(out / "case.json", case.model_dump(mode="json"))
+             figures: bool = True, resume: bool = False) -> dict:
+    """Run ``case`` and fill ``out``; returns the summary (also written to summary.json).
+
+    With ``resume``, continue the run in ``out`` from its newest checkpoint: the outputs up
+    to the checkpoint are kept and the state continues exactly as if never interrupted.
+    """
     stepper = build_stepper(case)
+    resumed_at = None
+    if resume:
+        found = newest_checkpoint(out) if Path(out).is_dir() else None
+        if found is None:
+            raise CaseError(f"--resume {str(out)!r}: no checkpoint there to resume from")
+        try:
+            data = read_checkpoint(found)
+        except (OSError, ValueError, KeyError) as error:
+            raise CaseError(f"--resume: checkpoint {str(found)!r} cannot be read: {error}") from None
+        check_resumable(case, data, Path(out))
+        stepper.restore(data)
+        resumed_at = stepper.time
+        out = Path(out)
+    else:
+        out = prepare_output(out, force)
+    write_json(out / "case.json", case.model_dump(mode="json"))
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
-                     progress=display)
+                     max_particles=2 * estimate_particles(case), progress=display)
 
     if case.output.snapshots:
-        snapshots = SnapshotWriter(out, case.output.interval)
+        snapshots = SnapshotWriter(out, case.output.interval, resume_after=resumed_at)
         sim.every(case.output.interval, lambda s: snapshots.write(s.state, s.time))
-    series = TimeSeriesWriter(out / "timeseries.csv", TIMESERIES_COLUMNS)
-    last_time = [0.0]
+    series = TimeSeriesWriter(out / "timeseries.csv", TIMESERIES_COLUMNS, resume_after=resumed_at)
+    last_time = [stepper.time]
 
     def record(s: Simulation) -> None:
         series.append(measure(s, s.time - last_time[0]))
@@ -189,10 +229,16 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
 
     interval = case.output.timeseries_interval or case.output.interval / 10
     sim.every(interval, record)
-    writers = add_measurements(sim, case, out, interval)
+    writers = add_measurements(sim, case, out, interval, resumed_at)
+    identity = case_json(case)
+    keep = case.output.checkpoints_kept
+    sim.every(case.output.checkpoint_interval or 10 * case.output.interval,
+              lambda s: write_checkpoint(out, s.stepper, identity, keep))
     summary: dict = {}
 
     def finish(s: Simulation, outcome: Outcome) -> None:
+        if outcome.status == "interrupted":
+            write_checkpoint(out, s.stepper, identity, keep)
         series.close()
         for writer in writers:
             writer.close()

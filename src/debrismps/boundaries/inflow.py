@@ -139,6 +139,17 @@ class Inflow:
         self.spawned += n
         return state
 
+    def checkpoint_state(self) -> dict:
+        return {"released": self.released, "spawned": self.spawned, "owed": self._owed,
+                "back": self._back, "next_id": self._next_id}
+
+    def restore_state(self, data: dict) -> None:
+        self.released = int(data["released"])
+        self.spawned = int(data["spawned"])
+        self._owed = float(data["owed"])
+        self._back = float(data["back"])
+        self._next_id = int(data["next_id"])
+
     def apply(self, stepper) -> bool:
         state = stepper.state
         changed = False

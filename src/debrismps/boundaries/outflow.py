@@ -12,6 +12,12 @@ class Outflow:
         self.x_end = x_end
         self.removed = 0
 
+    def checkpoint_state(self) -> dict:
+        return {"removed": self.removed}
+
+    def restore_state(self, data: dict) -> None:
+        self.removed = int(data["removed"])
+
     def apply(self, stepper) -> bool:
         state = stepper.state
         past = (state.kind == Kind.FLUID) & (state.position[:, 0] > self.x_end)

@@ -18,12 +18,22 @@ from .files import write_atomic
 
 
 class SnapshotWriter:
-    def __init__(self, directory: Path, interval: float, include_walls: bool = True):
+    """With ``resume_after``, the snapshots of an earlier run up to that time are kept in the
+    index and later ones are deleted (a resumed run writes them again)."""
+
+    def __init__(self, directory: Path, interval: float, resume_after: float | None = None):
         self.directory = Path(directory)
         self.interval = interval
-        self.include_walls = include_walls
         (self.directory / "snapshots").mkdir(parents=True, exist_ok=True)
         self.entries: list[tuple[float, str]] = []
+        index = self.directory / "particles.pvd"
+        if resume_after is not None and index.exists():
+            for item in ET.parse(index).getroot().iter("DataSet"):
+                time, name = float(item.get("timestep")), item.get("file")
+                if time <= resume_after + 1e-12:
+                    self.entries.append((time, name))
+                else:
+                    (self.directory / name).unlink(missing_ok=True)
 
     def write(self, state: ParticleState, time: float) -> Path:
         name = f"snapshots/particles_{len(self.entries):05d}.vtu"

@@ -46,6 +46,13 @@ class Rheology(ABC):
         """How many passes over the neighbour list one evaluation makes (for pair counts)."""
         return 1
 
+    def checkpoint_state(self) -> dict:
+        """State carried from step to step, for checkpoints (none by default)."""
+        return {}
+
+    def restore_state(self, data: dict) -> None:
+        """Take back what ``checkpoint_state`` gave."""
+
     def report(self) -> dict:
         """Numbers worth keeping in ``summary.json``."""
         return {"law": self.name}

@@ -245,6 +245,14 @@ class Tsubaki(Rheology):
     def neighbour_passes(self) -> int:
         return 2  # shear rate; stress divergence fused with the viscous term
 
+    def checkpoint_state(self) -> dict:
+        return {"capped_total": self.capped_total, "max_shear_rate": self.max_shear_rate}
+
+    def restore_state(self, data: dict) -> None:
+        self.capped_total = int(data["capped_total"])
+        self.max_shear_rate = float(data["max_shear_rate"])
+        self._size = -1
+
     def report(self) -> dict:
         p = self.parameters
         return {"law": self.name, "shear": p.shear, "K0": p.k0, "A_xz": p.a_xz, "A_xx": p.a_xx,

@@ -46,6 +46,7 @@ class Simulation:
     stepper: ExplicitMPS
     stop_time: float
     max_speed: float = math.inf  # a fluid speed above this is a failure, m/s
+    max_particles: int = 0  # more fluid particles than this is a failure (0: no bound)
     progress: ProgressDisplay | None = None
     scheduled: list[Scheduled] = field(default_factory=list)
     finalizers: list[Callable[["Simulation", Outcome], None]] = field(default_factory=list)
@@ -60,12 +61,21 @@ class Simulation:
         return self.stepper.state
 
     def every(self, interval: float, action: Callable[["Simulation"], None]) -> None:
-        """Call ``action(self)`` now and whenever ``interval`` has passed (0: every step)."""
-        self.scheduled.append(Scheduled(interval, action, next_time=self.time))
+        """Call ``action(self)`` now and whenever ``interval`` has passed (0: every step).
+
+        A simulation resumed at time t > 0 starts the schedule where an uninterrupted run
+        would have it after t (the times are replayed, so they are the same floats)."""
+        next_time = 0.0
+        if interval > 0:
+            while next_time <= self.time + 1e-12 and self.time > 0:
+                next_time += interval
+        else:
+            next_time = self.time
+        self.scheduled.append(Scheduled(interval, action, next_time=next_time))
 
     def at_times(self, times, action: Callable[["Simulation"], None]) -> None:
         """Call ``action(self)`` at the first step that reaches each of ``times``."""
-        pending = sorted(t for t in times if t <= self.stop_time)
+        pending = sorted(t for t in times if self.time < t <= self.stop_time or t == self.time == 0)
 
         def fire(sim: "Simulation") -> None:
             while pending and sim.time >= pending[0] * (1 - 1e-9):
@@ -87,6 +97,19 @@ class Simulation:
                     item.next_time += item.interval
 
     def _check_health(self) -> None:
+        counters = self.stepper.counters
+        if counters.removed_outside > self._escaped_before:
+            ids, where = self.stepper.escaped
+            raise SimulationFailure(
+                f"{counters.removed_outside - self._escaped_before} fluid particle(s) left the "
+                f"domain through or over a wall at step {counters.steps}, t = {self.time:.6g} s: "
+                f"ids {ids[:5].tolist()} at {np.round(where[:3], 4).tolist()}; the walls are too "
+                f"thin for the flow or the time step too large (numerics.courant_*)")
+        fluid = self.state.count(Kind.FLUID)
+        if self.max_particles and fluid > self.max_particles:
+            raise SimulationFailure(
+                f"{fluid} fluid particles at step {counters.steps}, t = {self.time:.6g} s, more "
+                f"than the {self.max_particles} the case can hold: the inflow is out of control")
         max_speed, _ = self.stepper.speed_stats()
         if math.isfinite(max_speed) and max_speed <= self.max_speed:
             return
@@ -106,6 +129,7 @@ class Simulation:
 
         started = clock.perf_counter()
         outcome = Outcome("completed", "reached the stop time")
+        self._escaped_before = self.stepper.counters.removed_outside
         previous = signal.getsignal(signal.SIGTERM)
         try:
             signal.signal(signal.SIGTERM, _raise_interrupted)

@@ -8,7 +8,7 @@ correction. Fields are double-buffered: a pass reads one set of arrays and write
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -64,6 +64,7 @@ class ExplicitMPS:
         # Open boundaries (inflow, outflow): each has ``apply(stepper) -> bool``, called after
         # every step; True means it added, removed or re-kinded particles.
         self.boundaries = list(boundaries)
+        self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
         self._rebuild()
         self._update_density()
 
@@ -80,7 +81,9 @@ class ExplicitMPS:
         state = self.state
         outside = self.domain.outside(state.position)
         if outside.any():
-            self.counters.removed_outside += int(np.count_nonzero(outside & (state.kind == Kind.FLUID)))
+            escaped = outside & (state.kind == Kind.FLUID)
+            self.counters.removed_outside += int(np.count_nonzero(escaped))
+            self.escaped = (state.id[escaped], state.position[escaped])
         gone = outside | (state.kind == Kind.REMOVED)
         if gone.any():
             state.take(np.flatnonzero(~gone))
@@ -174,6 +177,46 @@ class ExplicitMPS:
             seconds[name] += seconds_spent
         return dt
 
+    # --- checkpoints ------------------------------------------------------------------------
+
+    def checkpoint_state(self) -> dict:
+        """Everything needed to continue exactly from here, as named arrays."""
+        c = self.counters
+        data = {f"state.{f.name}": getattr(self.state, f.name) for f in fields(self.state)}
+        data.update({
+            "stepper.time": np.array(self.time),
+            "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
+                                          c.removed_outside], dtype=np.int64),
+            "stepper.list_reference": self.neighbour_list.reference,
+            "stepper.list_builds": np.array(self.neighbour_list.builds),
+        })
+        for key, value in self.rheology.checkpoint_state().items():
+            data[f"rheology.{key}"] = np.asarray(value)
+        for number, boundary in enumerate(self.boundaries):
+            for key, value in boundary.checkpoint_state().items():
+                data[f"boundary{number}.{key}"] = np.asarray(value)
+        return data
+
+    def restore(self, data: dict) -> None:
+        """Continue from a checkpoint of the same case (``checkpoint_state``)."""
+        self.state = ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
+                                      for f in fields(ParticleState)})
+        self.time = float(data["stepper.time"])
+        steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
+        self.counters = StepCounters(steps, pairs, collisions, removed)
+        # The list is rebuilt from the positions it was built from, in the stored particle
+        # order: the same list, so the run continues bit for bit.
+        kind = self.state.kind
+        self.neighbour_list.build(np.ascontiguousarray(data["stepper.list_reference"]),
+                                  moving=(kind == Kind.FLUID) | (kind == Kind.INLET))
+        self.neighbour_list.builds = int(data["stepper.list_builds"])
+        self.fluid = np.flatnonzero(kind == Kind.FLUID)
+        self._allocate()
+        self._rebuilt = True
+        self.rheology.restore_state(_section(data, "rheology."))
+        for number, boundary in enumerate(self.boundaries):
+            boundary.restore_state(_section(data, f"boundary{number}."))
+
     @property
     def passes_per_step(self) -> int:
         """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
@@ -184,3 +227,7 @@ class ExplicitMPS:
 
     def _swap_velocity(self) -> None:
         self.state.velocity, self._velocity_work = self._velocity_work, self.state.velocity
+
+
+def _section(data: dict, prefix: str) -> dict:
+    return {k[len(prefix):]: data[k] for k in data if k.startswith(prefix)}

@@ -1,0 +1,89 @@
+"""Checkpoints and exact restart; interruption and failure keep what was written."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from debrismps.case import CaseError, load_case
+from debrismps.cli import main
+from debrismps.io.checkpoint import newest_checkpoint, read_checkpoint
+from debrismps.run import run_case
+
+EXAMPLES = Path(__file__).parent.parent / "examples"
+FIELDS = ("state.position", "state.velocity", "state.kind", "state.id", "state.pressure")
+
+
+def flume_case(end_time):
+    # Tsubaki flume: inflow conveyor, rheology state and neighbour list all carried over.
+    return load_case(EXAMPLES / "flume_tsubaki.toml",
+                     {"particles.d0": 0.01, "time.end_time": end_time, "output.interval": 0.01})
+
+
+def interrupt_at(monkeypatch, step):
+    from debrismps.solver import stepper as module
+    original = module.ExplicitMPS.step
+
+    def step_or_stop(self, dt=None):
+        if self.counters.steps == step:
+            raise KeyboardInterrupt
+        return original(self, dt)
+
+    monkeypatch.setattr(module.ExplicitMPS, "step", step_or_stop)
+
+
+def test_resumed_run_is_bit_identical(tmp_path, monkeypatch):
+    whole = run_case(flume_case(0.06), tmp_path / "whole", progress=False, figures=False)
+    assert whole["status"] == "completed"
+
+    with monkeypatch.context() as m:
+        interrupt_at(m, 400)
+        cut = run_case(flume_case(0.06), tmp_path / "cut", progress=False, figures=False)
+    assert cut["status"] == "interrupted" and cut["steps"] == 400
+    assert newest_checkpoint(tmp_path / "cut").name == "checkpoint_0000000400.npz"
+
+    resumed = run_case(flume_case(0.06), tmp_path / "cut", progress=False, figures=False,
+                       resume=True)
+    assert resumed["status"] == "completed" and resumed["steps"] == whole["steps"]
+    a = read_checkpoint(newest_checkpoint(tmp_path / "whole"))
+    b = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
+    for name in FIELDS:
+        assert np.array_equal(a[name], b[name]), name
+    # The outputs continue where they stopped: one row per time, in order.
+    t = np.loadtxt(tmp_path / "cut" / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.all(np.diff(t) > 0)
+    t_whole = np.loadtxt(tmp_path / "whole" / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
+    assert np.array_equal(t, t_whole)
+
+
+def test_resume_refuses_another_case(tmp_path):
+    run_case(flume_case(0.005), tmp_path / "run", progress=False, figures=False)
+    other = load_case(EXAMPLES / "flume_water.toml", {"particles.d0": 0.01, "time.end_time": 0.01})
+    with pytest.raises(CaseError, match="another case"):
+        run_case(other, tmp_path / "run", progress=False, resume=True)
+    with pytest.raises(CaseError, match="no checkpoint"):
+        run_case(other, tmp_path / "nothing", progress=False, resume=True)
+
+
+def test_failure_is_reported_and_keeps_the_last_checkpoint(tmp_path):
+    # A time step far above the acoustic limit makes the column explode: the run must stop
+    # as failed with the step and the particles named, and keep its t = 0 checkpoint.
+    case = load_case(EXAMPLES / "dam_break.toml", {"time.end_time": 0.2})
+    raw = case.model_dump(mode="json")
+    raw["numerics"]["fixed_dt"] = 4e-3
+    raw["case"]["name"] = "unstable"
+    from debrismps.case import parse_case
+    summary = run_case(parse_case(raw), tmp_path / "bad", progress=False)
+    assert summary["status"] == "failed"
+    assert "at step" in summary["message"] and "ids" in summary["message"]
+    on_disk = json.loads((tmp_path / "bad" / "summary.json").read_text())
+    assert on_disk["status"] == "failed"
+    assert newest_checkpoint(tmp_path / "bad") is not None
+
+
+def test_cli_resume_options(tmp_path):
+    case = str(EXAMPLES / "dam_break.toml")
+    assert main(["run", case, "--quiet"]) == 2  # neither --out nor --resume
+    assert main(["run", case, "--out", str(tmp_path / "a"), "--resume", str(tmp_path / "a")]) == 2
+    assert main(["run", case, "--resume", str(tmp_path / "missing"), "--quiet"]) == 2
