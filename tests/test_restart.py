@@ -87,3 +87,29 @@ def test_cli_resume_options(tmp_path):
     assert main(["run", case, "--quiet"]) == 2  # neither --out nor --resume
     assert main(["run", case, "--out", str(tmp_path / "a"), "--resume", str(tmp_path / "a")]) == 2
     assert main(["run", case, "--resume", str(tmp_path / "missing"), "--quiet"]) == 2
+
+
+def test_sigterm_interrupts_cleanly(tmp_path):
+    # SIGTERM (a batch system stopping the job) ends the run like Ctrl-C: checkpoint,
+    # summary "interrupted", exit code 1.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "run"
+    process = subprocess.Popen([sys.executable, "-m", "debrismps", "run",
+                                str(EXAMPLES / "dam_break.toml"), "--out", str(out), "--quiet",
+                                "--end-time", "5"], stderr=subprocess.PIPE, text=True,
+                               env={**os.environ})
+    deadline = time.time() + 300
+    series = out / "timeseries.csv"
+    while time.time() < deadline and (not series.exists() or len(series.read_text().splitlines()) < 5):
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=300)
+    assert process.returncode == 1, err
+    assert "Traceback" not in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert newest_checkpoint(out) is not None
