@@ -6,11 +6,10 @@ since sum_j r_ij w_ij/|r_ij|^2 = 0 (METHOD §1). Slip-wall neighbours contribute
 stress of particle i (``wall_rules``).
 """
 
-import numpy as np
 from numba import njit, prange
 
-from .kernel import DIMENSIONS, weight
-from .pair import pair_vector
+from .kernel import DIMENSIONS
+from .pair import weighted_pair
 from .wall_rules import neighbour_stress
 
 DIFFERENCE = 0
@@ -26,8 +25,7 @@ def divergence_at(position, tensor, kind, normal, start, neighbours, re, n0, per
     d2_ = 0.0
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, r2 = pair_vector(position, i, j, period)
-        w = weight(np.sqrt(r2), re)
+        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
         if w == 0.0:
             continue
         f = w / r2

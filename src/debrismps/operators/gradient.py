@@ -11,11 +11,10 @@ The pressure gradient uses one of three reference choices:
 lattice; it is what the operator checks use.
 """
 
-import numpy as np
 from numba import njit, prange
 
-from .kernel import DIMENSIONS, weight
-from .pair import pair_vector
+from .kernel import DIMENSIONS
+from .pair import pair_vector, weighted_pair
 
 DIFFERENCE = 0
 MIN_PRESSURE = 1
@@ -49,8 +48,7 @@ def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
     gz = 0.0
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, r2 = pair_vector(position, i, j, period)
-        w = weight(np.sqrt(r2), re)
+        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
         if w == 0.0:
             continue
         if form == SUM:

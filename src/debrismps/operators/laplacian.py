@@ -4,7 +4,7 @@ import numpy as np
 from numba import njit, prange
 
 from .kernel import DIMENSIONS, weight
-from .pair import pair_vector
+from .pair import pair_vector, weighted_pair
 from .wall_rules import neighbour_velocity
 
 
@@ -37,8 +37,7 @@ def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours
         uz = velocity[i, 2]
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
-            _, _, _, r2 = pair_vector(position, i, j, period)
-            w = weight(np.sqrt(r2), re)
+            _, _, _, r2, w = weighted_pair(position, i, j, period, re)
             if w == 0.0:
                 continue
             vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)

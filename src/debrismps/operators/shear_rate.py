@@ -4,11 +4,10 @@ The Tsubaki law needs only the shear rate du_x/dz, so computing that component a
 eight ninths of the work of the full tensor (``velocity_gradient``), which it equals.
 """
 
-import numpy as np
 from numba import njit, prange
 
-from .kernel import DIMENSIONS, weight
-from .pair import pair_vector
+from .kernel import DIMENSIONS
+from .pair import weighted_pair
 from .wall_rules import neighbour_velocity
 
 
@@ -23,8 +22,7 @@ def shear_rate(position, velocity, kind, normal, start, neighbours, re, n0, peri
         ua = velocity[i, a]
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
-            dx, dy, dz, r2 = pair_vector(position, i, j, period)
-            w = weight(np.sqrt(r2), re)
+            dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
             if w == 0.0:
                 continue
             v = neighbour_velocity(velocity, kind, normal, i, j)

@@ -4,11 +4,10 @@ Row a is the velocity component, column b the derivative direction, so the Tsuba
 rate du_x/dz is ``out[i, 0, 2]``. Walls enter through their velocity rule (METHOD §3).
 """
 
-import numpy as np
 from numba import njit, prange
 
-from .kernel import DIMENSIONS, weight
-from .pair import pair_vector
+from .kernel import DIMENSIONS
+from .pair import weighted_pair
 from .wall_rules import neighbour_velocity
 
 
@@ -21,8 +20,7 @@ def velocity_gradient(position, velocity, kind, normal, start, neighbours, re, n
                 out[i, a, b] = 0.0
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
-            dx, dy, dz, r2 = pair_vector(position, i, j, period)
-            w = weight(np.sqrt(r2), re)
+            dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
             if w == 0.0:
                 continue
             vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)

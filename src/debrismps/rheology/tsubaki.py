@@ -29,8 +29,8 @@ import numpy as np
 from numba import njit, prange
 
 from ..kinds import FLUID, WALL_NOSLIP, WALL_SLIP
-from ..operators.kernel import DIMENSIONS, weight
-from ..operators.pair import pair_vector
+from ..operators.kernel import DIMENSIONS
+from ..operators.pair import weighted_pair
 from ..operators.shear_rate import shear_rate
 from ..operators.wall_rules import neighbour_stress, neighbour_velocity
 from ..state import ParticleState
@@ -161,8 +161,7 @@ def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours
         v2 = 0.0
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
-            dx, dy, dz, r2 = pair_vector(position, i, j, period)
-            w = weight(np.sqrt(r2), re)
+            dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
             if w == 0.0:
                 continue
             c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign)

@@ -83,7 +83,6 @@ def check_operators() -> dict[str, float]:
 
 def run(out: Path, progress: bool = True) -> CaseResult:
     errors = check_operators()
-    value = max(errors.values())
     # n0 and lambda are compared with four printed digits, the rest with round-off.
     tolerance = 1e-9
     spec_digits = max(errors["n0"], errors["lambda"]) <= 5e-5
