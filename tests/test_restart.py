@@ -113,3 +113,17 @@ def test_sigterm_interrupts_cleanly(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted"
     assert newest_checkpoint(out) is not None
+
+
+def test_fluid_escaping_over_a_wall_stops_the_run(tmp_path):
+    # A column as high as the walls of a short tank: the surge climbs the far wall, spills
+    # over it and leaves the box there, which must stop the run and name the particles.
+    from debrismps.case import parse_case
+    raw = {"case": {"name": "spill"},
+           "geometry": {"type": "dam_break", "length": 0.16, "width": 0.06, "height": 0.2,
+                        "column_length": 0.1, "column_height": 0.2, "periodic_y": True},
+           "particles": {"d0": 0.01}, "time": {"end_time": 1.0},
+           "output": {"interval": 0.05}}
+    summary = run_case(parse_case(raw), tmp_path / "spill", progress=False, figures=False)
+    assert summary["status"] == "failed", summary["message"]
+    assert "left the domain" in summary["message"] and "ids" in summary["message"]
