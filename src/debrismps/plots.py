@@ -31,7 +31,8 @@ def plot_run(out: Path) -> list[Path]:
 
 
 def plot_planview(paths: list[Path], png_path: Path, vmax: float | None = None,
-                  title: str | None = None) -> Path:
+                  title: str | None = None, x_range: tuple[float, float] | None = None,
+                  dpi: int = 130) -> Path:
     """Plan views (x-y) of the fluid particles coloured by speed, one row per time, on one
     colour scale (like the paper's Figure 2). Each particle shows its speed; where particles
     overlap in plan the faster one is drawn on top."""
@@ -47,10 +48,12 @@ def plot_planview(paths: list[Path], png_path: Path, vmax: float | None = None,
         ax.set_ylabel(f"t = {float(frame['time']):.2f} s\ny [m]", fontsize=8)
         ax.set_ylim(0, max(0.07, float(frame["y"].max(initial=0.0)) + 0.005))
     axes[-1, 0].set_xlabel("x [m]")
+    if x_range is not None:
+        axes[-1, 0].set_xlim(*x_range)
     fig.colorbar(sc, ax=axes[:, 0].tolist(), label="speed [m/s]", aspect=30)
     if title:
         fig.suptitle(title)
-    fig.savefig(png_path, dpi=130)
+    fig.savefig(png_path, dpi=dpi)
     plt.close(fig)
     return png_path
 
