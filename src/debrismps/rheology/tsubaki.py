@@ -124,9 +124,9 @@ def stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_s
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign):
+def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign, own_xx, own_xz, own_zz):
     """(tau_ij . r_ij) for one pair; tau_ij = tau_j + sign tau_i, with y components zero
-    except where a slip wall mirrors the stress."""
+    except where a slip wall mirrors the stress. ``own_*`` are tau_i's components."""
     if kind[j] == WALL_SLIP:
         out0 = 0.0
         out1 = 0.0
@@ -137,9 +137,9 @@ def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign):
             out1 += (neighbour_stress(stress, kind, normal, i, j, 1, b) + sign * stress[i, 1, b]) * d
             out2 += (neighbour_stress(stress, kind, normal, i, j, 2, b) + sign * stress[i, 2, b]) * d
         return out0, out1, out2
-    t_xx = stress[j, 0, 0] + sign * stress[i, 0, 0]
-    t_xz = stress[j, 0, 2] + sign * stress[i, 0, 2]
-    t_zz = stress[j, 2, 2] + sign * stress[i, 2, 2]
+    t_xx = stress[j, 0, 0] + sign * own_xx
+    t_xz = stress[j, 0, 2] + sign * own_xz
+    t_zz = stress[j, 2, 2] + sign * own_zz
     return t_xx * dx + t_xz * dz, 0.0, t_xz * dx + t_zz * dz
 
 
@@ -159,21 +159,29 @@ def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours
         v0 = 0.0
         v1 = 0.0
         v2 = 0.0
+        own_xx = stress[i, 0, 0]
+        own_xz = stress[i, 0, 2]
+        own_zz = stress[i, 2, 2]
+        own_nu = viscosity[i]
+        u0 = velocity[i, 0]
+        u1 = velocity[i, 1]
+        u2 = velocity[i, 2]
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
             dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
             if w == 0.0:
                 continue
-            c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign)
+            c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign,
+                                     own_xx, own_xz, own_zz)
             f = w / r2
             s0 += f * c0
             s1 += f * c1
             s2 += f * c2
-            nu = 0.5 * (viscosity[i] + viscosity[j]) if kind[j] == FLUID else viscosity[i]
+            nu = 0.5 * (own_nu + viscosity[j]) if kind[j] == FLUID else own_nu
             ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
-            v0 += nu * (ux - velocity[i, 0]) * w
-            v1 += nu * (uy - velocity[i, 1]) * w
-            v2 += nu * (uz - velocity[i, 2]) * w
+            v0 += nu * (ux - u0) * w
+            v1 += nu * (uy - u1) * w
+            v2 += nu * (uz - u2) * w
         out[i, 0] += divergence_scale * s0 + laplacian_scale * v0
         out[i, 1] += divergence_scale * s1 + laplacian_scale * v1
         out[i, 2] += divergence_scale * s2 + laplacian_scale * v2
@@ -218,7 +226,7 @@ class Tsubaki(Rheology):
         if nb.rebuilt or self._size != state.size:
             self._allocate(state, nb)  # the particles were reordered: start from clean arrays
         shear_rate(state.position, state.velocity, state.kind, state.normal, nb.start,
-                   nb.neighbours, nb.re, nb.n0, nb.period, 0, 2, self._stressed, self._rate)
+                   nb.neighbours, nb.re, nb.n0, nb.period, self._stressed, self._rate)
         tensor = p.shear == "tensor"
         capped, self.max_shear_rate = stress_from_shear(
             self._rate, state.kind, p.k0, p.a_xz, p.a_xx, p.a_zz, p.gamma_dot_max, tensor,

@@ -37,16 +37,19 @@ def predict(position, velocity, kind, acceleration, body_force, dt, position_out
 
 @njit(parallel=True, fastmath=True, cache=True)
 def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, period,
-                         collision_distance, restitution, density, sound_speed,
+                         collision_distance, restitution, density, sound_speed, targets,
                          velocity_out, number_density, pressure):
-    """Steps 4-5 fused: collisions at x*, then number density and pressure at x*.
+    """Steps 4-5 fused: collisions at x*, then number density and pressure at x*, for the
+    particles ``targets`` (those with a neighbour list); ``velocity_out`` must already hold u*
+    for the others.
 
     Collisions change velocities only, so the number density at x* can be summed in the same
     neighbour loop.
     """
     limit2 = collision_distance * collision_distance
-    collisions = np.zeros(position.shape[0], dtype=np.int64)
-    for i in prange(position.shape[0]):
+    collisions = np.zeros(targets.shape[0], dtype=np.int64)
+    for t in prange(targets.shape[0]):
+        i = targets[t]
         total = 0.0
         fluid = kind[i] == FLUID
         ux = velocity[i, 0]
@@ -63,7 +66,7 @@ def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, pe
                 ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
                                                velocity[j, 2], dx, dy, dz, r2, restitution)
                 if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                    collisions[i] += 1
+                    collisions[t] += 1
                 cx += ex
                 cy += ey
                 cz += ez

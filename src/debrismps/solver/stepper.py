@@ -92,6 +92,10 @@ class ExplicitMPS:
         moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
         self.neighbour_list.build(state.position, moving=moving)
         self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
+        self.listed = np.flatnonzero(self.neighbour_list.active)
+        idle = ~self.neighbour_list.active  # beyond reach of the flow: in no sum until a rebuild
+        state.number_density[idle] = 0.0
+        state.pressure[idle] = 0.0
         self._allocate()
         self._rebuilt = True
 
@@ -108,7 +112,7 @@ class ExplicitMPS:
         m = self.model
         collide_and_compress(s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re,
                              nb.n0, nb.period, 0.0, m.restitution, m.density, m.sound_speed,
-                             self._velocity_work, s.number_density, s.pressure)
+                             self.listed, self._velocity_work, s.number_density, s.pressure)
 
     def speed_stats(self) -> tuple[float, float]:
         return fluid_speed_stats(self.state.velocity, self.state.kind)
@@ -146,10 +150,11 @@ class ExplicitMPS:
         self._swap_velocity()
         t3 = clock()
 
+        np.copyto(self._velocity_work, s.velocity)
         self.counters.collisions += collide_and_compress(
             s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re, nb.n0, nb.period,
             m.collision_distance * self.kernel.d0, m.restitution, m.density, m.sound_speed,
-            self._velocity_work, s.number_density, s.pressure)
+            self.listed, self._velocity_work, s.number_density, s.pressure)
         self._swap_velocity()
         t4 = clock()
 
@@ -211,6 +216,7 @@ class ExplicitMPS:
                                   moving=(kind == Kind.FLUID) | (kind == Kind.INLET))
         self.neighbour_list.builds = int(data["stepper.list_builds"])
         self.fluid = np.flatnonzero(kind == Kind.FLUID)
+        self.listed = np.flatnonzero(self.neighbour_list.active)
         self._allocate()
         self._rebuilt = True
         self.rheology.restore_state(_section(data, "rheology."))
