@@ -287,7 +287,3 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
                     "python": platform.python_version(), "debrismps": __version__},
     }
 
-
-def load_summary(out: Path) -> dict:
-    return json.loads((Path(out) / "summary.json").read_text())
-

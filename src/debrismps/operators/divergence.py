@@ -53,15 +53,3 @@ def tensor_divergence(position, tensor, kind, normal, start, neighbours, re, n0,
         out[i, 1] = d1_
         out[i, 2] = d2_
 
-
-@njit(parallel=True, fastmath=True, cache=True)
-def add_divergence_acceleration(position, tensor, kind, normal, start, neighbours, re, n0,
-                                period, form, inverse_density, targets, out):
-    """out_i += (1/rho) div(tau)_i for the particles ``targets`` (fluid)."""
-    for t in prange(targets.shape[0]):
-        i = targets[t]
-        d0_, d1_, d2_ = divergence_at(position, tensor, kind, normal, start, neighbours, re,
-                                      n0, period, form, i)
-        out[i, 0] += inverse_density * d0_
-        out[i, 1] += inverse_density * d1_
-        out[i, 2] += inverse_density * d2_
