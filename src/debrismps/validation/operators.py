@@ -99,5 +99,7 @@ def run(out: Path, progress: bool = True) -> CaseResult:
     ax.legend()
     fig.savefig(png, dpi=120)
     plt.close(fig)
-    return CaseResult("operators", "max relative error of exact operator results", exact,
-                      tolerance if spec_digits else -1.0, details=errors, figure=png.name)
+    # n0 or lambda off METHOD's printed digits fails the case whatever the round-off.
+    value = exact if spec_digits else float("inf")
+    return CaseResult("operators", "max relative error of exact operator results", value,
+                      tolerance, details=errors, figure=png.name)

@@ -91,7 +91,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None, law: str = "t
     if law == "tsubaki":
         details["G"] = float(g_factor)
         if abs(mean_ratio - MEAN_TO_SURFACE) > MEAN_TOLERANCE:
-            value = max(value, float("inf"))  # fail: the shape of the profile is wrong
+            value = float("inf")  # U/u_s off 0.6: the shape of the profile is wrong
 
     png = figure_path(out, name)
     fig, ax = plt.subplots(figsize=(5.0, 4.2), constrained_layout=True)
