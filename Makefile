@@ -2,6 +2,7 @@
 # make test  - create .venv, install, run the test suite
 # make bench - the speed benchmark (debrismps bench)
 # make validate - all validation cases with figures (debrismps validate)
+# make reproduce - the paper's three cases at its resolution, compared with its figures
 
 PYTHON ?= python3
 VENV := .venv
@@ -10,7 +11,7 @@ STAMP := $(VENV)/.installed
 # One numba cache for the checkout: compiled kernels are reused between commands.
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
-.PHONY: install demo test bench validate clean
+.PHONY: install demo test bench validate reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -35,5 +36,9 @@ bench: $(STAMP)
 validate: $(STAMP)
 	$(BIN)/debrismps validate --out validation_output --force
 
+# About an hour on two cores; the same command continues an interrupted series.
+reproduce: $(STAMP)
+	$(BIN)/debrismps reproduce --out reproduction_output
+
 clean:
-	rm -rf $(VENV) .numba_cache demo_output validation_output
+	rm -rf $(VENV) .numba_cache demo_output validation_output reproduction_output

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from debrismps.boundaries.inflow import Hydrograph, Inflow
-from debrismps.case import CaseError, load_case
+from debrismps.case import CaseError, estimate_particles, load_case
+from debrismps.geometry import build
 from debrismps.io.timeseries import read_timeseries
 from debrismps.kinds import Kind
 from debrismps.run import run_case
@@ -129,3 +130,21 @@ def test_measurements_and_figures(coarse_flume):
     late = profiles[max(profiles)]
     assert 0 < late["surface"] < 0.1 and np.nanmax(late["u"]) > 1.0
     assert (run / "summary.json").exists() and json.loads((run / "summary.json").read_text())
+
+
+def test_a_prefilled_flume_holds_its_layer():
+    # initial_depth: a layer over the whole flume at the inflow velocity (the bench's state).
+    case = load_case(EXAMPLES / "flume_tsubaki.toml",
+                     {"particles.d0": D0, "geometry.initial_depth": 0.05})
+    state, domain = build(case)
+    fluid = state.kind == Kind.FLUID
+    layers, across, along = 5, round(WIDTH / D0), round(2.0 / D0)
+    assert fluid.sum() == layers * across * along
+    assert np.all(state.velocity[fluid, 0] == case.inflow.velocity)
+    position = state.position[fluid]
+    assert position[:, 2].min() == pytest.approx(D0 / 2) and position[:, 2].max() < 0.05
+    assert 0 < position[:, 1].min() and position[:, 1].max() < WIDTH
+    assert not domain.outside(position).any()
+    walls = np.count_nonzero(~fluid)
+    # The estimate that sizes the memory check counts the same fluid and about the same walls.
+    assert estimate_particles(case) == pytest.approx(fluid.sum() + walls, rel=0.05)

@@ -1,90 +1,191 @@
-"""``debrismps bench``: speed of the explicit MPS step on a 3-D dam break.
+"""``debrismps bench``: speed of the explicit MPS step.
 
-The case is a water column a x 2a x a (a = 0.1 m) in a closed tank 4a x a with no-slip walls;
-d0 is chosen to give about the requested particle count (fluid plus walls). After warm-up
-steps (numba compilation, and enough flow that the neighbour list is rebuilt as in a real run)
-a fixed number of steps is timed.
+Two cases:
+
+* ``dam_break``: a water column a x 2a x a (a = 0.1 m) in a closed tank 4a x a with no-slip
+  walls (Newtonian, or the Tsubaki law with ``--rheology tsubaki``);
+* ``flume_tsubaki``: the paper's flume, case (a), already running: the shipped case file with
+  a 5 cm layer of Tsubaki fluid over its whole length at the inflow velocity, plus the inflow.
+  Most of its wall particles (side walls above the flow) are held but out of reach of the flow.
+
+d0 is chosen to give about the requested particle count (fluid plus walls) unless given.
+After warm-up steps (numba compilation, and enough flow that the neighbour list is rebuilt as
+in a real run) a fixed number of steps is timed. Particle-steps/s counts every particle held.
+
+``--startup`` instead times two fresh processes that build a small case and take one step:
+the first with an empty numba cache (cold: everything compiles), the second with the cache
+the first one filled (warm).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import resource
+import subprocess
+import sys
+import tempfile
 import time
+from importlib import resources
 
 import numba
 
-from .case import estimate_particles, parse_case
+from .case import estimate_particles, load_case, parse_case
+from .kinds import Kind
 from .run import build_stepper
 
 COLUMN = 0.1
+CASES = ("dam_break", "flume_tsubaki")
+FLUME_DEPTH = 0.05  # m: the paper's inflow depth, 0.0035 m^3/s at 1 m/s in 7 cm
 
 
-def dam_break_case(particles: int, rheology: str = "newtonian") -> dict:
+def dam_break_raw(d0: float, rheology: str = "newtonian") -> dict:
     law = {"law": "newtonian"} if rheology == "newtonian" else {"law": "tsubaki"}
+    return {"case": {"name": "bench_dam_break"}, "rheology": law,
+            "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
+                         "height": 2.5 * COLUMN, "column_length": COLUMN,
+                         "column_height": 2 * COLUMN},
+            "particles": {"d0": d0}, "time": {"end_time": 1.0}}
 
-    def raw(d0: float) -> dict:
-        return {"case": {"name": "bench_dam_break"}, "rheology": law,
-                "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
-                             "height": 2.5 * COLUMN, "column_length": COLUMN,
-                             "column_height": 2 * COLUMN},
-                "particles": {"d0": d0}, "time": {"end_time": 1.0}}
 
-    low, high = COLUMN / 200, COLUMN / 4
-    for _ in range(40):  # the count falls monotonically with d0: bisect on a log scale
+def flume_case(d0: float):
+    path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
+    with resources.as_file(path) as file:
+        return load_case(file, {"particles.d0": d0, "geometry.initial_depth": FLUME_DEPTH,
+                                "case.name": "bench_flume_tsubaki"})
+
+
+def _d0_for(particles: int, make) -> float:
+    """d0 that gives about ``particles`` (the count falls monotonically with d0)."""
+    low, high = COLUMN / 400, COLUMN / 4
+    for _ in range(40):  # bisect on a log scale
         mid = (low * high) ** 0.5
-        if estimate_particles(parse_case(raw(mid))) > particles:
+        if estimate_particles(make(mid)) > particles:
             low = mid
         else:
             high = mid
-    return raw(high)
+    return high
+
+
+def bench_case(name: str, particles: int = 100_000, d0: float | None = None,
+               rheology: str = "newtonian"):
+    if name == "dam_break":
+        def make(spacing):
+            return parse_case(dam_break_raw(spacing, rheology))
+    elif name == "flume_tsubaki":
+        make = flume_case
+    else:
+        raise ValueError(f"unknown bench case {name!r}; choose from {', '.join(CASES)}")
+    return make(d0 if d0 is not None else _d0_for(particles, make))
+
+
+def dam_break_case(particles: int, rheology: str = "newtonian") -> dict:
+    """Raw case dict of the dam break with about ``particles`` particles (tests use it)."""
+    return dam_break_raw(_d0_for(particles, lambda d: parse_case(dam_break_raw(d, rheology))),
+                         rheology)
+
+
+def _peak_memory_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
-              as_json: bool = False, warmup: int = 100, rheology: str = "newtonian") -> dict:
+              as_json: bool = False, warmup: int = 100, rheology: str = "newtonian",
+              case: str = "dam_break", d0: float | None = None) -> dict:
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    case = parse_case(dam_break_case(particles, rheology))
+    chosen = bench_case(case, particles, d0, rheology)
+    baseline_mib = _peak_memory_mib()  # interpreter, numpy, numba: before any particle
     compile_started = time.perf_counter()
-    stepper = build_stepper(case)
+    stepper = build_stepper(chosen)
     for _ in range(warmup):
         stepper.step()
     warm_s = time.perf_counter() - compile_started
 
     stepper.counters = type(stepper.counters)()
+    builds_before = stepper.neighbour_list.builds
     started = time.perf_counter()
+    held = 0
     for _ in range(steps):
+        held += stepper.state.size  # the inflow adds particles as it runs
         stepper.step()
     elapsed = time.perf_counter() - started
     counters = stepper.counters
-    n = stepper.state.size
+    state = stepper.state
+    n = state.size
+    law = chosen.rheology.law
     result = {
-        "case": "dam_break",
-        "rheology": rheology,
+        "case": case,
+        "rheology": law,
         "particles": n,
-        "d0": case.particles.d0,
+        "fluid_particles": int(state.count(Kind.FLUID)),
+        "listed_particles": int(stepper.listed.size),
+        "d0": chosen.particles.d0,
         "steps": steps,
         "threads": numba.get_num_threads(),
         "seconds": elapsed,
-        "particle_steps_per_s": n * steps / elapsed,
+        "particle_steps_per_s": held / elapsed,
         "pair_interactions_per_s": counters.pair_visits / elapsed,
-        "neighbour_pairs_per_particle": stepper.neighbour_list.pair_count / n,
-        "neighbour_list_builds": stepper.neighbour_list.builds,
+        "neighbour_pairs_per_listed_particle": stepper.neighbour_list.pair_count / max(
+            1, stepper.listed.size),
+        "neighbour_list_builds": stepper.neighbour_list.builds - builds_before,
         "phase_seconds_per_step": {k: v / steps for k, v in counters.phase_seconds.items()},
+        "warmup_steps": warmup,
         "warmup_seconds": warm_s,
-        "peak_memory_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_memory_mib": _peak_memory_mib(),
+        "baseline_memory_mib": baseline_mib,
     }
+    # What the particles cost: the peak above the baseline of an interpreter with the
+    # libraries loaded, per particle held.
+    result["memory_bytes_per_particle"] = (result["peak_memory_mib"] - baseline_mib) * 2**20 / n
     if as_json:
         print(json.dumps(result, indent=2))
     else:
-        print(f"dam break ({rheology}), {n} particles (d0 = {case.particles.d0:.4g} m), "
-              f"{steps} steps, {result['threads']} threads")
+        print(f"{case} ({law}), {n} particles ({result['fluid_particles']} fluid, "
+              f"{result['listed_particles']} with a neighbour list; d0 = "
+              f"{chosen.particles.d0:.4g} m), {steps} steps, {result['threads']} threads")
         print(f"  particle-steps/s     {result['particle_steps_per_s']:.3g}")
         print(f"  pair interactions/s  {result['pair_interactions_per_s']:.3g}")
-        print(f"  neighbours/particle  {result['neighbour_pairs_per_particle']:.1f} "
+        print(f"  neighbours/listed    {result['neighbour_pairs_per_listed_particle']:.1f} "
               f"(re + skin), list builds {result['neighbour_list_builds']}")
         for phase, seconds in result["phase_seconds_per_step"].items():
             print(f"  {phase:<20} {1e3 * seconds:8.2f} ms/step")
-        print(f"  warm-up ({warmup} steps incl. compilation) {warm_s:.1f} s, "
-              f"peak memory {result['peak_memory_mib']:.0f} MiB")
+        print(f"  warm-up ({warmup} steps incl. compilation) {warm_s:.1f} s, peak memory "
+              f"{result['peak_memory_mib']:.0f} MiB ({baseline_mib:.0f} MiB before the case: "
+              f"{result['memory_bytes_per_particle']:.0f} B/particle)")
+    return result
+
+
+_STARTUP_SCRIPT = """
+import time
+started = time.perf_counter()
+from debrismps.bench import bench_case
+from debrismps.run import build_stepper
+stepper = build_stepper(bench_case({case!r}, 5000, rheology={rheology!r}))
+stepper.step()
+print(time.perf_counter() - started)
+"""
+
+
+def measure_startup(case: str = "dam_break", rheology: str = "newtonian",
+                    as_json: bool = False) -> dict:
+    """Seconds from a fresh interpreter to the end of the first step, cold and warm cache."""
+    script = _STARTUP_SCRIPT.format(case=case, rheology=rheology)
+    times = {}
+    with tempfile.TemporaryDirectory(prefix="debrismps-numba-cache-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold", "warm"):
+            begun = time.perf_counter()
+            done = subprocess.run([sys.executable, "-c", script], env=env, check=True,
+                                  capture_output=True, text=True)
+            times[label] = {"process_seconds": time.perf_counter() - begun,
+                            "import_to_first_step_seconds": float(done.stdout.split()[-1])}
+    result = {"case": case, "rheology": rheology, "startup": times}
+    if as_json:
+        print(json.dumps(result, indent=2))
+    else:
+        for label, t in times.items():
+            print(f"{label} start ({case}, {rheology}): {t['process_seconds']:.1f} s to the end "
+                  f"of the first step ({t['import_to_first_step_seconds']:.1f} s after the "
+                  f"interpreter started)")
     return result

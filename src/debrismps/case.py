@@ -122,9 +122,12 @@ class FlumeGeometry(Section):
     side_wall_height: Positive
     bed: WallKind = "noslip"
     side_walls: WallKind = "slip"
+    # A fluid layer this deep over the whole flume at t = 0, moving at the inflow velocity
+    # (a flume already running); 0: the flume starts empty and fills through the inflow.
+    initial_depth: float = Field(0.0, ge=0)  # m
 
     def fluid_box(self) -> tuple[float, float, float]:
-        return (0.0, 0.0, 0.0)  # no fluid at t = 0: it enters through the inflow
+        return (self.length, self.width, min(self.initial_depth, self.side_wall_height))
 
 
 Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry,
@@ -451,6 +454,7 @@ def estimate_particles(case: Case) -> int:
         inflow = case.inflow
         depth = (inflow.depth if inflow.depth is not None
                  else (inflow.discharge or 0.1) / (inflow.velocity * g.width))
+        depth = max(depth, g.initial_depth)
         fluid = round(g.length * g.width * min(depth, g.side_wall_height) / d0**3)
         t = WALL_LAYERS * d0
         walls = round(g.length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height) / d0**3)

@@ -1,4 +1,4 @@
-"""The ``debrismps`` command line: run, validate, bench.
+"""The ``debrismps`` command line: run, validate, profiles, reproduce, sensitivity, bench.
 
 User mistakes (bad case files, bad options, an output directory in the way) end with one
 clear message and exit code 2; a run that fails or is interrupted exits 1 after keeping all
@@ -70,14 +70,36 @@ def build_parser() -> argparse.ArgumentParser:
     profiles.add_argument("--time", type=_positive, required=True, help="time of the profile [s]")
     profiles.add_argument("--png", type=Path, required=True, help="figure to write")
 
+    for name, help_text, d0 in (
+            ("reproduce", "run the paper's cases (a), (b), (c) and compare with its figures",
+             0.005),
+            ("sensitivity", "run case (a) with each choice the paper leaves open changed",
+             0.01)):
+        series = sub.add_parser(name, help=help_text)
+        series.add_argument("--out", type=Path, required=True,
+                            help="output directory (the same again continues the series)")
+        series.add_argument("--d0", type=_positive, default=d0,
+                            help=f"particle spacing [m] (default {d0:g})")
+        series.add_argument("--end-time", type=_positive, default=2.0,
+                            help="simulated time per case [s] (default 2.0)")
+        series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+        series.add_argument("--quiet", action="store_true", help="no progress line")
+
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
+    bench.add_argument("--case", choices=["dam_break", "flume_tsubaki"], default="dam_break",
+                       help="benchmark case (default dam_break)")
     bench.add_argument("--particles", type=_positive_int, default=100_000,
                        help="approximate particle count (default 100000)")
+    bench.add_argument("--d0", type=_positive, help="particle spacing [m] (overrides --particles)")
+    bench.add_argument("--warmup", type=int, default=100,
+                       help="untimed steps first, compilation included (default 100)")
     bench.add_argument("--steps", type=_positive_int, default=100, help="timed steps (default 100)")
     bench.add_argument("--threads", type=_positive_int, help="numba threads (default: all cores)")
     bench.add_argument("--rheology", choices=["newtonian", "tsubaki"], default="newtonian",
                        help="constitutive law of the dam-break fluid (default newtonian)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
+    bench.add_argument("--startup", action="store_true",
+                       help="time a cold (empty numba cache) and a warm start instead")
     return parser
 
 
@@ -93,10 +115,18 @@ def main(argv: list[str] | None = None) -> int:
             return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
         if args.command == "profiles":
             return _profiles(args)
+        if args.command in ("reproduce", "sensitivity"):
+            return _series(args)
         if args.command == "bench":
-            from .bench import run_bench
+            from .bench import measure_startup, run_bench
+            if args.startup:
+                measure_startup(args.case, args.rheology, as_json=args.json)
+                return 0
+            if args.warmup < 0:
+                raise CaseError(f"--warmup {args.warmup}: must be 0 or more")
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
-                      as_json=args.json, rheology=args.rheology)
+                      as_json=args.json, rheology=args.rheology, case=args.case, d0=args.d0,
+                      warmup=args.warmup)
             return 0
     except CaseError as error:
         print(f"debrismps: error: {error}", file=sys.stderr)
@@ -113,6 +143,21 @@ def _profiles(args) -> int:
                         f"profile_station and profile_times in the case)")
     plot_profiles([(r.name, r) for r in args.runs], args.png, time=args.time)
     print(f"wrote {args.png}")
+    return 0
+
+
+def _series(args) -> int:
+    from .reproduce import run_reproduction, run_sensitivity
+
+    runner = run_reproduction if args.command == "reproduce" else run_sensitivity
+    result, unfinished = runner(args.out, args.d0, args.end_time, force=args.force,
+                                progress=not args.quiet)
+    if result:
+        print(f"wrote the comparison in {args.out}")
+    if unfinished:
+        print(f"not completed: {', '.join(unfinished)}; run the same command again to continue "
+              f"(completed cases are kept)", file=sys.stderr)
+        return EXIT_RUN_FAILED
     return 0
 
 

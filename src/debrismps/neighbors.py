@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .domain import Domain
-from .operators.pair import pair_vector
+from .operators.pair import wrap
 
 
 @dataclass
@@ -22,21 +22,25 @@ class CellGrid:
     lower: np.ndarray
     cell_size: np.ndarray
     shape: np.ndarray
-    offsets: np.ndarray  # (3, 3) candidate cell offsets per axis
+    offsets: np.ndarray  # (3, 2k + 1) candidate cell offsets per axis
     offset_count: np.ndarray  # (3,) how many of the offsets are used per axis
 
     @classmethod
-    def for_domain(cls, domain: Domain, cutoff: float) -> "CellGrid":
+    def for_domain(cls, domain: Domain, cutoff: float, cells_per_cutoff: int = 2) -> "CellGrid":
+        """Cells at least ``cutoff / cells_per_cutoff`` wide, searched ``cells_per_cutoff``
+        cells each way. Half-cutoff cells (the default) test 125 (c/2)^3 = 15.6 c^3 of
+        volume per particle instead of 27 c^3: 1.7 times fewer candidates."""
+        k = cells_per_cutoff
         length = domain.length
-        shape = np.maximum(1, np.floor(length / cutoff)).astype(np.int64)
-        offsets = np.zeros((3, 3), dtype=np.int64)
+        shape = np.maximum(1, np.floor(k * length / cutoff)).astype(np.int64)
+        offsets = np.zeros((3, 2 * k + 1), dtype=np.int64)
         count = np.zeros(3, dtype=np.int64)
         for axis in range(3):
-            if domain.periodic[axis] and shape[axis] < 3:
-                # Fewer than three cells across a periodic axis: visit each cell once only.
-                used = [0, 1][: shape[axis]]
+            if domain.periodic[axis] and shape[axis] < 2 * k + 1:
+                # Too few cells across a periodic axis for distinct offsets: visit each once.
+                used = list(range(shape[axis]))
             else:
-                used = [-1, 0, 1]
+                used = list(range(-k, k + 1))
             offsets[axis, : len(used)] = used
             count[axis] = len(used)
         return cls(np.asarray(domain.lower, dtype=np.float64), length / shape, shape, offsets, count)
@@ -62,46 +66,91 @@ def _neighbour_cell(c, offset, n, periodic):
     return c
 
 
+COUNT = 0  # count the neighbours of each target
+MARK = 1  # count them and mark every particle reached
+FILL = 2  # write them into the list
+
+CHUNK = 256  # targets per work item of the fill: each work item reuses one buffer
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def _scan_range(by_cell, cell_position, first, last, i, xi, yi, zi, period, cutoff2, mode,
+                buffer, found, reached):
+    """Test the candidates ``first:last`` of the cell order against particle i at (xi, yi,
+    zi); returns the new count.
+
+    The candidates' positions are read from ``cell_position``, a copy in cell order, so one
+    row of cells is one contiguous read. Counting and filling do not branch on the distance
+    test (a hit adds 1 or 0 to the count; the fill writes every candidate to the buffer and
+    keeps it only if it is a hit): about three candidates in four are rejected, in no
+    predictable order.
+    """
+    for m in range(first, last):
+        dx = wrap(cell_position[m, 0] - xi, period[0])
+        dy = wrap(cell_position[m, 1] - yi, period[1])
+        dz = wrap(cell_position[m, 2] - zi, period[2])
+        j = by_cell[m]
+        hit = (dx * dx + dy * dy + dz * dz < cutoff2) & (j != i)
+        if mode == FILL:
+            buffer[found] = j
+        elif mode == MARK:
+            if hit:
+                reached[j] = 1  # threads may write the same 1 twice: harmless
+        found += hit
+    return found
+
+
 @njit(parallel=True, fastmath=True, cache=True)
-def _scan_pairs(position, cell, cell_start, by_cell, shape, offsets, offset_count, period, cutoff,
-                include, start, neighbours, fill):
-    """Count (fill=False) or write (fill=True) the neighbours of the particles ``include``."""
+def _scan_pairs(position, cell, cell_start, by_cell, cell_position, shape, offsets, offset_count,
+                period, cutoff, targets, start, neighbours, mode, reached, capacity):
+    """Count (``COUNT``, ``MARK``) or write (``FILL``) the neighbours of ``targets``.
+
+    Counting writes particle i's count to ``start[i + 1]``; ``MARK`` also sets ``reached[j]``
+    for every neighbour j. ``FILL`` needs ``capacity`` > the largest count. The loop runs over
+    the targets, not over all particles, so that both threads share the work when the targets
+    are a small block of the particles.
+    """
     cutoff2 = cutoff * cutoff
-    for i in prange(position.shape[0]):
-        if not include[i]:
-            if not fill:
-                start[i + 1] = 0
-            continue
-        c = cell[i]
-        cz = c % shape[2]
-        cy = (c // shape[2]) % shape[1]
-        cx = c // (shape[1] * shape[2])
-        found = 0
-        slot = start[i] if fill else 0
-        for a in range(offset_count[0]):
-            nx = _neighbour_cell(cx, offsets[0, a], shape[0], period[0] > 0.0)
-            if nx < 0:
-                continue
-            for b in range(offset_count[1]):
-                ny = _neighbour_cell(cy, offsets[1, b], shape[1], period[1] > 0.0)
-                if ny < 0:
+    chunks = (targets.shape[0] + CHUNK - 1) // CHUNK
+    for chunk in prange(chunks):
+        buffer = np.empty(capacity if mode == FILL else 1, dtype=np.int32)
+        for t in range(chunk * CHUNK, min((chunk + 1) * CHUNK, targets.shape[0])):
+            i = targets[t]
+            c = cell[i]
+            cz = c % shape[2]
+            cy = (c // shape[2]) % shape[1]
+            cx = c // (shape[1] * shape[2])
+            xi = position[i, 0]
+            yi = position[i, 1]
+            zi = position[i, 2]
+            found = 0
+            for a in range(offset_count[0]):
+                nx = _neighbour_cell(cx, offsets[0, a], shape[0], period[0] > 0.0)
+                if nx < 0:
                     continue
-                for d in range(offset_count[2]):
-                    nz = _neighbour_cell(cz, offsets[2, d], shape[2], period[2] > 0.0)
-                    if nz < 0:
+                for b in range(offset_count[1]):
+                    ny = _neighbour_cell(cy, offsets[1, b], shape[1], period[1] > 0.0)
+                    if ny < 0:
                         continue
-                    other = (nx * shape[1] + ny) * shape[2] + nz
-                    for m in range(cell_start[other], cell_start[other + 1]):
-                        j = by_cell[m]
-                        if j == i:
-                            continue
-                        _, _, _, r2 = pair_vector(position, i, j, period)
-                        if r2 < cutoff2:
-                            if fill:
-                                neighbours[slot + found] = j
-                            found += 1
-        if not fill:
-            start[i + 1] = found
+                    row = (nx * shape[1] + ny) * shape[2]
+                    if period[2] > 0.0:  # cells along z may wrap: visit them one by one
+                        for d in range(offset_count[2]):
+                            other = row + _neighbour_cell(cz, offsets[2, d], shape[2], True)
+                            found = _scan_range(by_cell, cell_position, cell_start[other],
+                                                cell_start[other + 1], i, xi, yi, zi, period,
+                                                cutoff2, mode, buffer, found, reached)
+                    else:  # the z cells of one (x, y) row are contiguous: one range
+                        low = max(cz + offsets[2, 0], 0)
+                        high = min(cz + offsets[2, offset_count[2] - 1], shape[2] - 1)
+                        found = _scan_range(by_cell, cell_position, cell_start[row + low],
+                                            cell_start[row + high + 1], i, xi, yi, zi, period,
+                                            cutoff2, mode, buffer, found, reached)
+            if mode == FILL:
+                slot = start[i]
+                for k in range(found):
+                    neighbours[slot + k] = buffer[k]
+            else:
+                start[i + 1] = found
 
 
 @njit(parallel=True, fastmath=True, cache=True)
@@ -167,28 +216,30 @@ class NeighbourList:
         counts = np.bincount(cell, minlength=int(np.prod(g.shape)))
         cell_start = np.zeros(counts.size + 1, dtype=np.int64)
         np.cumsum(counts, out=cell_start[1:])
-        grid = (position, cell, cell_start, by_cell, g.shape, g.offsets, g.offset_count,
-                self.period, self.cutoff)
+        grid = (position, cell, cell_start, by_cell, position[by_cell], g.shape, g.offsets,
+                g.offset_count, self.period, self.cutoff)
+        start = np.zeros(n + 1, dtype=np.int64)
+        no_list = np.zeros(0, dtype=np.int32)
+        no_marks = np.zeros(0, dtype=np.uint8)
         if moving is None:
             active = np.ones(n, dtype=np.bool_)
+            _scan_pairs(*grid, np.arange(n), start, no_list, COUNT, no_marks, 0)
         else:
-            start, neighbours = self._lists(grid, moving)
-            active = moving.copy()
-            active[neighbours] = True
-        self.start, self.neighbours = self._lists(grid, active)
+            # Count the moving particles' neighbours, marking the fixed ones they reach; then
+            # count for those fixed ones. Every list is then written in one more pass.
+            reached = np.zeros(n, dtype=np.uint8)
+            _scan_pairs(*grid, np.flatnonzero(moving), start, no_list, MARK, reached, 0)
+            active = moving | reached.view(np.bool_)
+            _scan_pairs(*grid, np.flatnonzero(active & ~moving), start, no_list, COUNT,
+                        no_marks, 0)
+        capacity = int(start.max()) + 1  # the fill writes one candidate past the last hit
+        np.cumsum(start, out=start)
+        neighbours = np.empty(start[-1], dtype=np.int32)
+        _scan_pairs(*grid, np.flatnonzero(active), start, neighbours, FILL, no_marks, capacity)
+        self.start, self.neighbours = start, neighbours
         self.active = active
         self.reference = position.copy()
         self.builds += 1
-
-    @staticmethod
-    def _lists(grid, include):
-        n = grid[0].shape[0]
-        start = np.zeros(n + 1, dtype=np.int64)
-        _scan_pairs(*grid, include, start, np.zeros(0, dtype=np.int32), False)
-        np.cumsum(start, out=start)
-        neighbours = np.empty(start[-1], dtype=np.int32)
-        _scan_pairs(*grid, include, start, neighbours, True)
-        return start, neighbours
 
     def needs_rebuild(self, position: np.ndarray, advance: float) -> bool:
         """True if two particles could come within ``re`` without being listed.

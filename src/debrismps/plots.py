@@ -36,63 +36,72 @@ def plot_planview(paths: list[Path], png_path: Path, vmax: float | None = None,
     """Plan views (x-y) of the fluid particles coloured by speed, one row per time, on one
     colour scale (like the paper's Figure 2). Each particle shows its speed; where particles
     overlap in plan the faster one is drawn on top."""
-    frames = [np.load(p) for p in paths]
-    if vmax is None:
-        vmax = max([float(f["speed"].max()) for f in frames if f["speed"].size] + [1e-9])
-    fig, axes = plt.subplots(len(frames), 1, figsize=(11, 0.9 + 0.75 * len(frames)),
-                             sharex=True, squeeze=False, constrained_layout=True)
-    for ax, frame in zip(axes[:, 0], frames):
-        order = np.argsort(frame["speed"])
-        sc = ax.scatter(frame["x"][order], frame["y"][order], c=frame["speed"][order], s=2,
-                        cmap="turbo", vmin=0, vmax=vmax)
-        ax.set_ylabel(f"t = {float(frame['time']):.2f} s\ny [m]", fontsize=8)
-        ax.set_ylim(0, max(0.07, float(frame["y"].max(initial=0.0)) + 0.005))
-    axes[-1, 0].set_xlabel("x [m]")
-    if x_range is not None:
-        axes[-1, 0].set_xlim(*x_range)
-    fig.colorbar(sc, ax=axes[:, 0].tolist(), label="speed [m/s]", aspect=30)
-    if title:
-        fig.suptitle(title)
-    fig.savefig(png_path, dpi=dpi)
-    plt.close(fig)
-    return png_path
+    return plot_planview_groups([(None, paths)], png_path, vmax=vmax, title=title,
+                                x_range=x_range, dpi=dpi)
 
 
 def read_profiles(run_dir: Path) -> dict[float, dict]:
-    """Velocity profiles of a run, keyed by time: z, u_x and the free-surface level."""
+    """Velocity profiles of a run, keyed by time: the station x, z, u_x, particles per layer
+    and the free-surface level."""
     data = read_timeseries(Path(run_dir) / "profiles.csv")
     profiles: dict[float, dict] = {}
-    for t, z, u, surface in zip(data.get("t", []), data.get("z", []), data.get("u_x", []),
-                                data.get("surface", [])):
-        entry = profiles.setdefault(round(t, 6), {"z": [], "u": [], "surface": surface})
+    for t, x, z, u, count, surface in zip(data.get("t", []), data.get("x", []),
+                                          data.get("z", []), data.get("u_x", []),
+                                          data.get("particles", []), data.get("surface", [])):
+        entry = profiles.setdefault(round(t, 6), {"x": x, "z": [], "u": [], "particles": [],
+                                                  "surface": surface})
         entry["z"].append(z)
         entry["u"].append(u)
+        entry["particles"].append(int(count))
     return profiles
 
 
-def plot_profiles(runs: list[tuple[str, Path]], png_path: Path, time: float | None = None) -> Path:
+def nearest_time(times, time: float, tolerance: float | None = None) -> float | None:
+    """The recorded time nearest ``time``; None if there is none within ``tolerance``."""
+    best = min(times, key=lambda t: abs(t - time), default=None)
+    if best is None or (tolerance is not None and abs(best - time) > tolerance):
+        return None
+    return best
+
+
+def plot_profiles(runs: list[tuple[str, Path]], png_path: Path, time: float | None = None,
+                  tolerance: float | None = None, title: str | None = None) -> Path:
     """Velocity profiles u_x(z) at the profile station: every run on one plot, at ``time``
-    (the nearest recorded), or every recorded time of a single run; dashed: free surface."""
+    (the nearest recorded; with ``tolerance``, only if that is within it, and the runs left
+    out are named in the title), or every recorded time of a single run; dashed: free surface.
+    A run keeps its colour whether or not the runs before it have a profile."""
     fig, ax = plt.subplots(figsize=(5.2, 4.4), constrained_layout=True)
     colours = plt.cm.tab10.colors
-    k = 0
-    for label, run_dir in runs:
-        profiles = read_profiles(run_dir)
+    plotted = 0
+    left_out = []
+    for i, (label, run_dir) in enumerate(runs):
+        profiles = read_profiles(run_dir) if (Path(run_dir) / "profiles.csv").exists() else {}
         times = sorted(profiles)
-        if time is not None and times:
-            times = [min(times, key=lambda t: abs(t - time))]
-        for t in times:
+        if time is not None:
+            shown = nearest_time(times, time, tolerance)
+            times = [shown] if shown is not None else []
+            if not times:
+                left_out.append(label)
+        for j, t in enumerate(times):
             p = profiles[t]
-            colour = colours[k % len(colours)]
+            colour = colours[(i if len(runs) > 1 else j) % len(colours)]
             name = label if len(runs) > 1 else f"t = {t:g} s"
             ax.plot(p["u"], p["z"], "o-", color=colour, ms=3, label=name)
             ax.axhline(p["surface"], color=colour, ls="--", lw=0.8)
-            k += 1
+            plotted += 1
+    # From u = 0 and from the bed, so that a profile starting at rest reads as such.
+    ax.update_datalim([(0.0, 0.0)])
+    ax.autoscale_view()
     ax.set_xlabel("u_x [m/s]")
     ax.set_ylabel("z above the bed [m]")
     ax.grid(alpha=0.3)
-    if k:
+    if plotted:
         ax.legend(fontsize=8)
+    heading = [title] if title else []
+    if left_out:
+        heading.append("no profile at this time: " + ", ".join(left_out))
+    if heading:
+        ax.set_title("\n".join(heading), fontsize=9)
     fig.savefig(png_path, dpi=130)
     plt.close(fig)
     return png_path
@@ -130,5 +139,48 @@ def plot_side_view(paths: list[Path], png_path: Path) -> Path:
         ax.set_title(path.stem)
     fig.colorbar(sc, ax=axes[0].tolist(), label="speed [m/s]")
     fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+    return png_path
+
+
+def plot_planview_groups(groups: list[tuple[str | None, list[Path]]], png_path: Path,
+                         vmax: float | None = None, title: str | None = None,
+                         x_range: tuple[float, float] | None = None, dpi: int = 130) -> Path:
+    """Plan views of several runs stacked in one figure: a group of rows (one per time) for
+    each (label, plan-view files) pair, the label above its group, and one colour scale over
+    every panel (0 to the largest speed shown, unless ``vmax`` is given) so that the runs
+    compare at a glance. A run without plan views keeps one row that says so."""
+    frames = [[np.load(p) for p in paths] for _, paths in groups]
+    if vmax is None:
+        vmax = max([float(f["speed"].max()) for group in frames for f in group
+                    if f["speed"].size] + [1e-9])
+    rows = sum(max(len(group), 1) for group in frames)
+    fig, axes = plt.subplots(rows, 1, figsize=(11, 0.9 + 0.75 * rows), sharex=True,
+                             squeeze=False, constrained_layout=True)
+    axes = list(axes[:, 0])
+    mappable = plt.cm.ScalarMappable(plt.Normalize(0, vmax), "turbo")
+    row = 0
+    for (label, _), group in zip(groups, frames):
+        group_axes = axes[row:row + max(len(group), 1)]
+        row += len(group_axes)
+        if label:
+            group_axes[0].set_title(label, loc="left", fontsize=10, fontweight="bold")
+        if not group:
+            group_axes[0].text(0.5, 0.5, "no plan view recorded", ha="center", va="center",
+                               transform=group_axes[0].transAxes, fontsize=9)
+            group_axes[0].set_yticks([])
+        for ax, frame in zip(group_axes, group):
+            order = np.argsort(frame["speed"])
+            ax.scatter(frame["x"][order], frame["y"][order], c=frame["speed"][order], s=2,
+                       cmap=mappable.cmap, norm=mappable.norm)
+            ax.set_ylabel(f"t = {float(frame['time']):.2f} s\ny [m]", fontsize=8)
+            ax.set_ylim(0, max(0.07, float(frame["y"].max(initial=0.0)) + 0.005))
+    axes[-1].set_xlabel("x [m]")
+    if x_range is not None:
+        axes[-1].set_xlim(*x_range)
+    fig.colorbar(mappable, ax=axes, label="speed [m/s]", aspect=30)
+    if title:
+        fig.suptitle(title)
+    fig.savefig(png_path, dpi=dpi)
     plt.close(fig)
     return png_path

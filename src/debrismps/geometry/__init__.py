@@ -17,7 +17,8 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
         return build_channel(g.length, g.width, g.gap, d0, g.wall)
     if g.type == "flume":
         x_back = -case.inflow.layers * d0
-        return build_flume(g.length, g.width, g.side_wall_height, d0, x_back, g.bed, g.side_walls)
+        return build_flume(g.length, g.width, g.side_wall_height, d0, x_back, g.bed, g.side_walls,
+                           g.initial_depth, case.inflow.velocity)
     if g.type == "slope_layer":
         return build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False)
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)

@@ -19,7 +19,10 @@ from .tank import WALL_LAYERS
 
 
 def build_flume(length: float, width: float, side_wall_height: float, d0: float, x_back: float,
-                bed: str = "noslip", side_walls: str = "slip") -> tuple[ParticleState, Domain]:
+                bed: str = "noslip", side_walls: str = "slip", initial_depth: float = 0.0,
+                initial_velocity: float = 0.0) -> tuple[ParticleState, Domain]:
+    """Walls of the flume, and with ``initial_depth`` > 0 a fluid layer that deep over its
+    whole length moving down the flume at ``initial_velocity`` (a flume already running)."""
     nx, ny, nz = lattice_counts((length, width, side_wall_height), d0)
     t = WALL_LAYERS
     first = int(np.floor(x_back / d0)) - t
@@ -38,7 +41,13 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
     if side_kind == Kind.WALL_SLIP:
         left_normal[:, 1] = 1.0
         right_normal[:, 1] = -1.0
+    layers = int(round(min(initial_depth, side_wall_height) / d0))
+    fluid = cell_centres((range(0, nx), range(0, ny), range(0, layers)), d0)
+    fluid_velocity = np.zeros_like(fluid)
+    fluid_velocity[:, 0] = initial_velocity
     state = ParticleState.concatenate([
+        ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID),
+                                  velocity=fluid_velocity),
         ParticleState.from_arrays(bed_points, np.full(len(bed_points), bed_kind), normal=bed_normal),
         ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal),
         ParticleState.from_arrays(right, np.full(len(right), side_kind), normal=right_normal),

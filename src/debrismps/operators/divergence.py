@@ -26,7 +26,7 @@ def divergence_at(position, tensor, kind, normal, start, neighbours, re, n0, per
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
         dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if w == 0.0:
+        if r2 == 0.0:  # coincident: no direction (never in a sane run)
             continue
         f = w / r2
         for a in range(3):

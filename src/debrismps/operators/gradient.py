@@ -14,7 +14,7 @@ lattice; it is what the operator checks use.
 from numba import njit, prange
 
 from .kernel import DIMENSIONS
-from .pair import pair_vector, weighted_pair
+from .pair import weighted_pair
 
 DIFFERENCE = 0
 MIN_PRESSURE = 1
@@ -26,43 +26,46 @@ FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum": SUM,
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def neighbourhood_minimum(position, field, start, neighbours, re, period, i):
-    lowest = field[i]
-    for k in range(start[i], start[i + 1]):
-        j = neighbours[k]
-        _, _, _, r2 = pair_vector(position, i, j, period)
-        if r2 < re * re and field[j] < lowest:
-            lowest = field[j]
-    return lowest
-
-
-@njit(inline="always", fastmath=True, cache=True)
 def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
-    """Gradient of ``field`` at particle i in the chosen reference form."""
-    if form == MIN_PRESSURE or form == SUM_MINUS_MIN:
-        hat = neighbourhood_minimum(position, field, start, neighbours, re, period, i)
-    else:
-        hat = field[i]
+    """Gradient of ``field`` at particle i in the chosen reference form.
+
+    One neighbour loop for every form: with e_j = r_ij w_ij/|r_ij|^2, the sum
+    sum_j (phi_j - phi_ref) e_j is accumulated as sum_j phi_j e_j - phi_ref sum_j e_j, so the
+    minimum that ``MIN_PRESSURE`` needs is found in the same loop instead of a pass before.
+    """
+    re2 = re * re
+    lowest = field[i]
     gx = 0.0
     gy = 0.0
     gz = 0.0
+    ex = 0.0
+    ey = 0.0
+    ez = 0.0
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
         dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if w == 0.0:
+        if r2 == 0.0:  # coincident: no direction (never in a sane run)
             continue
-        if form == SUM:
-            diff = field[j] + field[i]
-        elif form == SUM_MINUS_MIN:
-            diff = field[j] + field[i] - 2.0 * hat
-        else:
-            diff = field[j] - hat
-        factor = diff * w / r2
-        gx += factor * dx
-        gy += factor * dy
-        gz += factor * dz
+        f = w / r2
+        phi = field[j]
+        gx += phi * f * dx
+        gy += phi * f * dy
+        gz += phi * f * dz
+        ex += f * dx
+        ey += f * dy
+        ez += f * dz
+        # A select, not a branch: whether a listed pair lies within re is unpredictable.
+        lowest = min(lowest, phi if r2 < re2 else lowest)
+    if form == MIN_PRESSURE:
+        shift = -lowest
+    elif form == SUM:
+        shift = field[i]
+    elif form == SUM_MINUS_MIN:
+        shift = field[i] - 2.0 * lowest
+    else:
+        shift = -field[i]
     scale = DIMENSIONS / n0
-    return scale * gx, scale * gy, scale * gz
+    return scale * (gx + shift * ex), scale * (gy + shift * ey), scale * (gz + shift * ez)
 
 
 @njit(parallel=True, fastmath=True, cache=True)

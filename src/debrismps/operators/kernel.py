@@ -13,9 +13,12 @@ DIMENSIONS = 3
 @njit(inline="always", fastmath=True, cache=True)
 def weight(r: float, re: float) -> float:
     """Koshizuka's weight w(r) = re/r - 1 inside the radius of influence, 0 outside."""
-    if r <= 0.0 or r >= re:
+    # Written as a max rather than a test on r >= re: about 30 % of the listed pairs lie in
+    # the skin beyond re, in no predictable order, and a mispredicted branch per pair cost
+    # twice the arithmetic in the disordered flow of a flume.
+    if r <= 0.0:
         return 0.0
-    return re / r - 1.0
+    return max(re / r - 1.0, 0.0)
 
 
 def lattice_offsets(reach: int = 4) -> np.ndarray:

@@ -21,6 +21,27 @@ def laplacian_scalar(position, field, start, neighbours, re, n0, lam, period, ou
         out[i] = scale * total
 
 
+@njit(inline="always", fastmath=True, cache=True)
+def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                            scale, i):
+    """scale * sum_j (u_j - u_i) w_ij at particle i, walls entering through their velocity
+    rule; with scale = nu 2 Ds/(lambda n0) it is nu <lap u>_i."""
+    ax = 0.0
+    ay = 0.0
+    az = 0.0
+    ux = velocity[i, 0]
+    uy = velocity[i, 1]
+    uz = velocity[i, 2]
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        _, _, _, r2, w = weighted_pair(position, i, j, period, re)
+        vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
+        ax += (vx - ux) * w
+        ay += (vy - uy) * w
+        az += (vz - uz) * w
+    return scale * ax, scale * ay, scale * az
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours,
                              re, n0, lam, period, viscosity, targets, out):
@@ -29,22 +50,8 @@ def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours
     scale = viscosity * 2.0 * DIMENSIONS / (lam * n0)
     for t in prange(targets.shape[0]):
         i = targets[t]
-        ax = 0.0
-        ay = 0.0
-        az = 0.0
-        ux = velocity[i, 0]
-        uy = velocity[i, 1]
-        uz = velocity[i, 2]
-        for k in range(start[i], start[i + 1]):
-            j = neighbours[k]
-            _, _, _, r2, w = weighted_pair(position, i, j, period, re)
-            if w == 0.0:
-                continue
-            vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
-            ax += (vx - ux) * w
-            ay += (vy - uy) * w
-            az += (vz - uz) * w
-        out[i, 0] += scale * ax
-        out[i, 1] += scale * ay
-        out[i, 2] += scale * az
-
+        ax, ay, az = viscous_acceleration_at(position, velocity, kind, normal, start,
+                                             neighbours, re, period, scale, i)
+        out[i, 0] += ax
+        out[i, 1] += ay
+        out[i, 2] += az

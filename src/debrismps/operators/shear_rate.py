@@ -11,19 +11,25 @@ from .pair import weighted_pair
 from .wall_rules import neighbour_velocity
 
 
+@njit(inline="always", fastmath=True, cache=True)
+def shear_rate_at(position, velocity, kind, normal, start, neighbours, re, n0, period, i):
+    """(du_x/dz)_i."""
+    total = 0.0
+    ux = velocity[i, 0]
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        _, _, dz, r2, w = weighted_pair(position, i, j, period, re)
+        if r2 == 0.0:  # coincident: no direction (never in a sane run)
+            continue
+        vx, _, _ = neighbour_velocity(velocity, kind, normal, i, j)
+        total += (vx - ux) * dz * w / r2
+    return DIMENSIONS / n0 * total
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def shear_rate(position, velocity, kind, normal, start, neighbours, re, n0, period, targets, out):
     """out[i] = (du_x/dz)_i for the particles ``targets``."""
-    scale = DIMENSIONS / n0
     for t in prange(targets.shape[0]):
         i = targets[t]
-        total = 0.0
-        ux = velocity[i, 0]
-        for k in range(start[i], start[i + 1]):
-            j = neighbours[k]
-            _, _, dz, r2, w = weighted_pair(position, i, j, period, re)
-            if w == 0.0:
-                continue
-            vx, _, _ = neighbour_velocity(velocity, kind, normal, i, j)
-            total += (vx - ux) * dz * w / r2
-        out[i] = scale * total
+        out[i] = shear_rate_at(position, velocity, kind, normal, start, neighbours, re, n0,
+                               period, i)

@@ -21,7 +21,7 @@ def velocity_gradient(position, velocity, kind, normal, start, neighbours, re, n
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
             dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-            if w == 0.0:
+            if r2 == 0.0:  # coincident: no direction (never in a sane run)
                 continue
             vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
             f = scale * w / r2

@@ -169,7 +169,7 @@ def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
             dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-            if w == 0.0:
+            if r2 == 0.0:  # coincident: no direction (never in a sane run)
                 continue
             c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign,
                                      own_xx, own_xz, own_zz)

@@ -1,0 +1,177 @@
+"""``debrismps reproduce`` and ``debrismps sensitivity``: the paper's flume, run and compared.
+
+``reproduce`` runs the paper's three cases (a) Tsubaki law, (b) water, (c) viscous fluid from
+the shipped case files at one resolution, then compares them with the paper's Figures 2 and 3
+(``analysis.reproduction``). ``sensitivity`` runs case (a) with each of the choices the paper
+leaves open (d_m, mu, the A preset) changed one at a time.
+
+Every case runs into its own ordinary run directory under the output directory, so any of
+them can be opened in ParaView or rerun alone. A series is resumable: run the same command
+again on the same directory and completed cases are kept, interrupted ones continue from their
+newest checkpoint, and the rest start; the comparison is then written from all of them.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numba
+
+from .case import Case, CaseError, load_case
+from .io.checkpoint import newest_checkpoint
+from .io.files import read_json, write_json
+
+FIGURE_TIMES = (0.5, 1.0, 1.5, 2.0)  # the paper's plan-view times; its profile is at 2.0 s
+PROFILE_TIME = 2.0
+STATION = 1.2
+
+
+@dataclass(frozen=True)
+class SeriesCase:
+    key: str  # "a", "b", ... or a sensitivity label
+    directory: str  # run directory under the output directory
+    example: str  # shipped case file
+    label: str
+    overrides: tuple[tuple[str, object], ...] = ()
+
+
+PAPER_CASES = (
+    SeriesCase("a", "a_tsubaki", "flume_tsubaki", "(a) Tsubaki"),
+    SeriesCase("b", "b_water", "flume_water", "(b) water"),
+    SeriesCase("c", "c_viscous", "flume_viscous", "(c) viscous"),
+)
+
+# Case (a) with one open choice changed at a time (defaults: d_m = 5 mm, mu = 0.75, coulomb).
+SENSITIVITY_CASES = (
+    SeriesCase("default", "default", "flume_tsubaki", "defaults (d_m 5 mm, mu 0.75, coulomb)"),
+    SeriesCase("d_m=2mm", "d_m_2mm", "flume_tsubaki", "d_m = 2 mm", (("rheology.d_m", 0.002),)),
+    SeriesCase("d_m=1mm", "d_m_1mm", "flume_tsubaki", "d_m = 1 mm", (("rheology.d_m", 0.001),)),
+    SeriesCase("d_m=0.6mm", "d_m_0.6mm", "flume_tsubaki", "d_m = 0.6 mm",
+               (("rheology.d_m", 0.0006),)),
+    SeriesCase("mu=0.5", "mu_0.5", "flume_tsubaki", "mu = 0.5", (("rheology.mu", 0.5),)),
+    SeriesCase("mu=1.0", "mu_1.0", "flume_tsubaki", "mu = 1.0", (("rheology.mu", 1.0),)),
+    SeriesCase("A=collision-angle", "A_collision_angle", "flume_tsubaki",
+               "A = collision-angle", (("rheology.A", "collision-angle"),)),
+    SeriesCase("A=shear-only", "A_shear_only", "flume_tsubaki", "A = shear-only",
+               (("rheology.A", "shear-only"),)),
+)
+
+SETTINGS_FILE = "series.json"
+
+
+def measurement_times(end_time: float) -> list[float]:
+    """The paper's figure times up to the end, and the end itself if it comes earlier."""
+    times = {t for t in FIGURE_TIMES if t <= end_time + 1e-9}
+    times.add(min(PROFILE_TIME, end_time))
+    return sorted(times)
+
+
+def series_case(entry: SeriesCase, d0: float, end_time: float) -> Case:
+    path = resources.files("debrismps").joinpath("examples", f"{entry.example}.toml")
+    times = measurement_times(end_time)
+    overrides = {"particles.d0": d0, "time.end_time": end_time,
+                 "measurements.profile_times": times, "measurements.planview_times": times,
+                 "measurements.profile_station": STATION}
+    overrides.update(dict(entry.overrides))
+    with resources.as_file(path) as file:
+        return load_case(file, overrides)
+
+
+def prepare_series(out: Path, settings: dict, force: bool) -> Path:
+    """Create ``out``, or accept it as the same series to continue; refuse anything else."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise CaseError(f"--out {str(out)!r} exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()):
+        if force:
+            shutil.rmtree(out)
+        else:
+            before = read_json(out / SETTINGS_FILE) or None
+            same = before is not None and all(before.get(k) == settings[k]
+                                              for k in ("series", "d0", "end_time"))
+            if not same:
+                found = ("another series: " + ", ".join(f"{k} = {before.get(k)}" for k in
+                                                        ("series", "d0", "end_time"))
+                         if before else "files of something else")
+                raise CaseError(f"--out {str(out)!r} holds {found}; choose another directory "
+                                f"or pass --force to overwrite it")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise CaseError(f"--out {str(out)!r} cannot be created: {error.strerror}") from None
+    write_json(out / SETTINGS_FILE, settings)
+    return out
+
+
+def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, force: bool,
+               progress: bool) -> tuple[dict[str, Path], list[str]]:
+    """Run (or keep, or resume) every case of a series; returns its run directories and the
+    keys of the cases that did not complete (a failed case does not stop the others; an
+    interrupted one stops the series, to be continued by the same command)."""
+    from .run import run_case
+
+    d0, end_time = settings["d0"], settings["end_time"]
+    cases = {e.key: series_case(e, d0, end_time) for e in entries}  # bad input fails first
+    out = prepare_series(out, settings, force)
+    runs: dict[str, Path] = {}
+    unfinished: list[str] = []
+    for number, entry in enumerate(entries, start=1):
+        run_dir = out / entry.directory
+        runs[entry.key] = run_dir
+        previous = read_json(run_dir / "summary.json")
+        heading = f"[{number}/{len(entries)}] {entry.label}: "
+        if previous.get("status") == "completed":
+            _say(progress, heading + f"complete, kept ({run_dir})")
+            continue
+        resume = run_dir.is_dir() and newest_checkpoint(run_dir) is not None
+        _say(progress, heading + ("resuming from its newest checkpoint" if resume else
+                                  f"running, d0 = {d0:g} m, {end_time:g} s"))
+        summary = run_case(cases[entry.key], run_dir, force=not resume, progress=progress,
+                           figures=False, resume=resume)
+        if summary["status"] != "completed":
+            unfinished.append(entry.key)
+            _say(True, f"{entry.label}: {summary['status']}: {summary['message']}")
+            if summary["status"] == "interrupted":
+                break
+    return runs, unfinished
+
+
+def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
+                     force: bool = False, progress: bool = True) -> tuple[dict, list[str]]:
+    """Run the paper's three cases and write the comparison; returns (result, unfinished)."""
+    from .analysis.reproduction import write_reproduction
+
+    settings = _settings("reproduce", out, d0, end_time)
+    runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress)
+    if any(not (runs[k] / "summary.json").is_file() for k in runs):
+        return {}, unfinished  # interrupted before every case had started: nothing to compare
+    return write_reproduction(Path(out), runs, settings), unfinished
+
+
+def run_sensitivity(out: Path, d0: float = 0.01, end_time: float = 2.0, *,
+                    force: bool = False, progress: bool = True) -> tuple[dict, list[str]]:
+    """Run case (a) with each open choice changed; writes sensitivity.json and .md."""
+    from .analysis.sensitivity import write_sensitivity
+
+    settings = _settings("sensitivity", out, d0, end_time)
+    runs, unfinished = run_series(out, SENSITIVITY_CASES, settings, force=force,
+                                  progress=progress)
+    labels = {e.key: e.label for e in SENSITIVITY_CASES}
+    started = {k: v for k, v in runs.items() if (v / "summary.json").is_file()}
+    return write_sensitivity(Path(out), started, labels, settings), unfinished
+
+
+def _settings(series: str, out: Path, d0: float, end_time: float) -> dict:
+    return {"series": series, "d0": d0, "end_time": end_time, "station": STATION,
+            "profile_time": min(PROFILE_TIME, end_time),
+            "command": f"debrismps {series} --out {out} --d0 {d0:g} --end-time {end_time:g}",
+            "cores": os.cpu_count(), "numba_threads": numba.get_num_threads()}
+
+
+def _say(enabled: bool, text: str) -> None:
+    if enabled:
+        print(text, flush=True)

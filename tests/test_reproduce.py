@@ -1,0 +1,116 @@
+"""``debrismps reproduce`` end to end at the CI smoke resolution (d0 = 10 mm, 0.5 s), and the
+bookkeeping of a series: kept, continued, or refused.
+
+The smoke run is short, so most of the paper's findings cannot be judged yet (the flow has not
+reached x = 1.2 m); what is checked is that every file is there with its structure, and one
+physical ordering that holds already at 0.5 s: water runs ahead of the Tsubaki mixture.
+"""
+
+import json
+
+import matplotlib.image
+import pytest
+
+from debrismps.cli import main
+from debrismps.reproduce import (PAPER_CASES, SENSITIVITY_CASES, measurement_times,
+                                 series_case)
+
+D0 = "0.01"
+END = "0.5"
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "paper"
+    code = main(["reproduce", "--out", str(out), "--d0", D0, "--end-time", END, "--quiet"])
+    return out, code
+
+
+def test_every_file_is_written(reproduction):
+    out, code = reproduction
+    assert code == 0
+    for name in ("reproduction.json", "report.md", "fig2_planview.png", "fig3_profiles.png"):
+        assert (out / name).stat().st_size > 500, name
+    for entry in PAPER_CASES:
+        summary = json.loads((out / entry.directory / "summary.json").read_text())
+        assert summary["status"] == "completed"
+        assert (out / entry.directory / "particles.pvd").is_file()  # opens in ParaView
+    for figure in ("fig2_planview.png", "fig3_profiles.png"):
+        image = matplotlib.image.imread(out / figure)
+        assert image.shape[0] > 200 and image.shape[1] > 200
+
+
+def test_json_structure(reproduction):
+    out, _ = reproduction
+    data = json.loads((out / "reproduction.json").read_text())
+    assert data["settings"]["d0"] == pytest.approx(0.01)
+    assert data["settings"]["end_time"] == pytest.approx(0.5)
+    assert data["settings"]["cores"] >= 1
+    for key in ("a", "b", "c"):
+        metrics = data["metrics"][key]
+        fronts = {float(t): x for t, x in metrics["front_m"].items()}
+        assert 0.0 < fronts[0.5] < 2.0
+        assert fronts[1.0] is None and fronts[1.5] is None  # the run ended at 0.5 s
+        assert metrics["wall_time_s"] > 0
+    findings = data["findings"]
+    assert len(findings) >= 10
+    for finding in findings:
+        assert set(finding) >= {"id", "text", "paper", "value", "agrees"}
+        assert finding["agrees"] in (True, False, None)
+    judged = {f["id"]: f["agrees"] for f in findings}
+    assert any(v is not None for v in judged.values())  # the 0.5 s fronts can be judged
+
+
+def test_water_runs_ahead_of_the_mixture(reproduction):
+    # At 10 mm the water front is at 0.97 m and the Tsubaki front at 0.43 m at 0.5 s; the
+    # paper has 1.0 and 0.7. A wrong sign of the stress or a broken inflow reverses this.
+    out, _ = reproduction
+    cases = json.loads((out / "reproduction.json").read_text())["metrics"]
+    front = {k: {float(t): x for t, x in cases[k]["front_m"].items()}[0.5] for k in "abc"}
+    assert front["b"] > front["a"] + 0.2
+
+
+def test_report_table(reproduction):
+    out, _ = reproduction
+    report = (out / "report.md").read_text()
+    assert "d0 = 0.01" in report or "d0 = 10 mm" in report
+    rows = [line for line in report.splitlines() if line.startswith("|")]
+    assert len(rows) >= 12
+    assert "fig2_planview.png" in report and "fig3_profiles.png" in report
+
+
+def test_the_same_command_keeps_completed_cases(reproduction, capsys):
+    out, _ = reproduction
+    before = {e.directory: (out / e.directory / "summary.json").stat().st_mtime_ns
+              for e in PAPER_CASES}
+    code = main(["reproduce", "--out", str(out), "--d0", D0, "--end-time", END])
+    assert code == 0
+    assert capsys.readouterr().out.count("complete, kept") == 3
+    after = {e.directory: (out / e.directory / "summary.json").stat().st_mtime_ns
+             for e in PAPER_CASES}
+    assert after == before
+
+
+def test_another_series_in_the_directory_is_refused(reproduction, capsys):
+    out, _ = reproduction
+    code = main(["reproduce", "--out", str(out), "--d0", "0.02", "--end-time", END])
+    assert code == 2
+    message = capsys.readouterr().err
+    assert "d0 = 0.01" in message and "--force" in message
+    assert "Traceback" not in message
+
+
+def test_measurement_times_follow_the_end_time():
+    assert measurement_times(2.0) == [0.5, 1.0, 1.5, 2.0]
+    assert measurement_times(0.5) == [0.5]
+    assert measurement_times(0.7) == [0.5, 0.7]
+
+
+def test_sensitivity_cases_change_one_choice_each():
+    default = series_case(SENSITIVITY_CASES[0], 0.01, 2.0).rheology
+    assert (default.d_m, default.mu, default.A) == (0.005, 0.75, "coulomb")
+    for entry in SENSITIVITY_CASES[1:]:
+        law = series_case(entry, 0.01, 2.0).rheology
+        changed = [name for name in ("d_m", "mu", "A")
+                   if getattr(law, name) != getattr(default, name)]
+        assert len(changed) == 1, entry.key
