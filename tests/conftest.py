@@ -1,3 +1,10 @@
+import os
+
+# The CUDA tests run on numba's CUDA simulator unless told otherwise; the simulator must be
+# chosen before numba.cuda is first imported. On a machine with a GPU,
+# NUMBA_ENABLE_CUDASIM=0 runs the same tests on the device.
+os.environ.setdefault("NUMBA_ENABLE_CUDASIM", "1")
+
 import sys
 from pathlib import Path
 

@@ -226,3 +226,18 @@ def test_plan_view_of_a_single_run_still_works(tmp_path):
     run = make_run(tmp_path, "run", end_time=1.0)
     png = plot_planview(sorted((run / "planview").glob("t_*.npz")), tmp_path / "planview.png")
     assert png.stat().st_size > 1000
+
+
+def test_resolution_table_puts_reproductions_side_by_side(tmp_path):
+    from debrismps.analysis.reproduction import resolution_table
+
+    for label, value, agrees in (("coarse", "0.43 m", False), ("fine", "0.70 m", True)):
+        folder = tmp_path / label
+        folder.mkdir()
+        (folder / "reproduction.json").write_text(json.dumps({"findings": [
+            {"id": "a_front_0.5", "text": "(a) front", "paper": "≈ 0.7 m", "value": value,
+             "agrees": agrees}]}))
+    table = resolution_table({"10 mm": tmp_path / "coarse", "5 mm": tmp_path / "fine"})
+    rows = table.strip().splitlines()
+    assert rows[0] == "| finding | paper | 10 mm | 5 mm |"
+    assert rows[2] == "| (a) front | ≈ 0.7 m | 0.43 m (no) | 0.70 m (yes) |"

@@ -237,6 +237,9 @@ class Numerics(Section):
     courant_viscous: float = Field(0.15, gt=0, le=0.35)
     fixed_dt: float | None = Field(None, gt=0)  # s; replaces the limits when given
     neighbour_skin: float = Field(0.3, ge=0, le=2.0)  # in units of d0
+    # Where the step runs: "cpu" (numba, every core) or "cuda" (an NVIDIA GPU through
+    # numba-cuda: pip install debrismps[cuda]; docs/gpu.md).
+    backend: Literal["cpu", "cuda"] = "cpu"
 
 
 class Time(Section):

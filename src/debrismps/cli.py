@@ -56,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="continue the run in DIR from its newest checkpoint")
     run.add_argument("--end-time", type=_positive, help="override time.end_time [s]")
     run.add_argument("--d0", type=_positive, help="override particles.d0 [m]")
+    run.add_argument("--backend", choices=["cpu", "cuda"],
+                     help="override numerics.backend (cuda: an NVIDIA GPU, docs/gpu.md)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
 
@@ -97,6 +99,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--threads", type=_positive_int, help="numba threads (default: all cores)")
     bench.add_argument("--rheology", choices=["newtonian", "tsubaki"], default="newtonian",
                        help="constitutive law of the dam-break fluid (default newtonian)")
+    bench.add_argument("--backend", choices=["cpu", "cuda"], default="cpu",
+                       help="cpu (numba threads) or cuda (an NVIDIA GPU; dam break only)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
     bench.add_argument("--startup", action="store_true",
                        help="time a cold (empty numba cache) and a warm start instead")
@@ -122,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
             if args.startup:
                 measure_startup(args.case, args.rheology, as_json=args.json)
                 return 0
+            if args.backend == "cuda":
+                return _cuda_bench(args)
             if args.warmup < 0:
                 raise CaseError(f"--warmup {args.warmup}: must be 0 or more")
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
@@ -146,6 +152,21 @@ def _profiles(args) -> int:
     return 0
 
 
+def _cuda_bench(args) -> int:
+    try:
+        from .cuda.bench import run_cuda_bench
+    except ImportError as error:
+        raise CaseError(f"--backend cuda needs numba-cuda (pip install 'debrismps[cuda]'): "
+                        f"{error}") from None
+    if args.case != "dam_break":
+        raise CaseError(f"--backend cuda benchmarks the dam break only, not {args.case!r}")
+    result = run_cuda_bench(args.particles, args.steps)
+    if args.json:
+        import json
+        print(json.dumps(result, indent=2))
+    return 0
+
+
 def _series(args) -> int:
     from .reproduce import run_reproduction, run_sensitivity
 
@@ -165,7 +186,8 @@ def _run(args) -> int:
     from .case import load_case
     from .run import run_case
 
-    case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0})
+    case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0,
+                                 "numerics.backend": args.backend})
     if (args.out is None) == (args.resume is None):
         raise CaseError("give --out DIR for a new run, or --resume DIR to continue one")
     if args.resume and args.force:

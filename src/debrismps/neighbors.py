@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .domain import Domain
-from .operators.pair import wrap
+from .operators.pair import rint, wrap
 
 
 @dataclass
@@ -46,13 +46,19 @@ class CellGrid:
         return cls(np.asarray(domain.lower, dtype=np.float64), length / shape, shape, offsets, count)
 
 
+@njit(inline="always", cache=True)
+def cell_of(position, lower, cell_size, shape, i):
+    """Index of the cell that holds particle i (clamped into the grid)."""
+    cx = min(max(int((position[i, 0] - lower[0]) / cell_size[0]), 0), shape[0] - 1)
+    cy = min(max(int((position[i, 1] - lower[1]) / cell_size[1]), 0), shape[1] - 1)
+    cz = min(max(int((position[i, 2] - lower[2]) / cell_size[2]), 0), shape[2] - 1)
+    return (cx * shape[1] + cy) * shape[2] + cz
+
+
 @njit(parallel=True, cache=True)
 def _cell_index(position, lower, cell_size, shape, out):
     for i in prange(position.shape[0]):
-        cx = min(max(int((position[i, 0] - lower[0]) / cell_size[0]), 0), shape[0] - 1)
-        cy = min(max(int((position[i, 1] - lower[1]) / cell_size[1]), 0), shape[1] - 1)
-        cz = min(max(int((position[i, 2] - lower[2]) / cell_size[2]), 0), shape[2] - 1)
-        out[i] = (cx * shape[1] + cy) * shape[2] + cz
+        out[i] = cell_of(position, lower, cell_size, shape, i)
 
 
 @njit(inline="always", cache=True)
@@ -97,6 +103,49 @@ def _scan_range(by_cell, cell_position, first, last, i, xi, yi, zi, period, cuto
             if hit:
                 reached[j] = 1  # threads may write the same 1 twice: harmless
         found += hit
+    return found
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape, offsets,
+                  offset_count, period, cutoff2, mode, buffer, found, reached, i):
+    """The candidate search of ``_scan_pairs`` for one particle i, for kernels that give each
+    particle a thread of its own (the CUDA backend); returns ``found`` advanced by the
+    number of neighbours.
+
+    ``FILL`` writes to ``buffer[found:]`` and one slot past the last neighbour, so each
+    particle needs a slot more than it has neighbours. ``_scan_pairs`` keeps its own copy of
+    this loop, in which it hands out buffers by chunks of targets: the CPU build is tuned
+    around that.
+    """
+    c = cell[i]
+    cz = c % shape[2]
+    cy = (c // shape[2]) % shape[1]
+    cx = c // (shape[1] * shape[2])
+    xi = position[i, 0]
+    yi = position[i, 1]
+    zi = position[i, 2]
+    for a in range(offset_count[0]):
+        nx = _neighbour_cell(cx, offsets[0, a], shape[0], period[0] > 0.0)
+        if nx < 0:
+            continue
+        for b in range(offset_count[1]):
+            ny = _neighbour_cell(cy, offsets[1, b], shape[1], period[1] > 0.0)
+            if ny < 0:
+                continue
+            row = (nx * shape[1] + ny) * shape[2]
+            if period[2] > 0.0:  # cells along z may wrap: visit them one by one
+                for d in range(offset_count[2]):
+                    other = row + _neighbour_cell(cz, offsets[2, d], shape[2], True)
+                    found = _scan_range(by_cell, cell_position, cell_start[other],
+                                        cell_start[other + 1], i, xi, yi, zi, period, cutoff2,
+                                        mode, buffer, found, reached)
+            else:  # the z cells of one (x, y) row are contiguous: one range
+                low = max(cz + offsets[2, 0], 0)
+                high = min(cz + offsets[2, offset_count[2] - 1], shape[2] - 1)
+                found = _scan_range(by_cell, cell_position, cell_start[row + low],
+                                    cell_start[row + high + 1], i, xi, yi, zi, period, cutoff2,
+                                    mode, buffer, found, reached)
     return found
 
 
@@ -153,19 +202,25 @@ def _scan_pairs(position, cell, cell_start, by_cell, cell_position, shape, offse
                 start[i + 1] = found
 
 
+@njit(inline="always", fastmath=True, cache=True)
+def displacement2_at(position, reference, period, i):
+    """Squared distance particle i has moved since ``reference`` was taken."""
+    s = 0.0
+    for a in range(3):
+        d = position[i, a] - reference[i, a]
+        if period[a] > 0.0:
+            d -= period[a] * rint(d / period[a])
+        s += d * d
+    return s
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def max_displacement(position, reference, period):
     """Largest distance any particle has moved since ``reference`` was taken."""
     n = position.shape[0]
     largest = np.zeros(n)
     for i in prange(n):
-        s = 0.0
-        for a in range(3):
-            d = position[i, a] - reference[i, a]
-            if period[a] > 0.0:
-                d -= period[a] * np.rint(d / period[a])
-            s += d * d
-        largest[i] = s
+        largest[i] = displacement2_at(position, reference, period, i)
     return np.sqrt(largest.max()) if n > 0 else 0.0
 
 

@@ -53,7 +53,6 @@ SENSITIVITY_CASES = (
     SeriesCase("d_m=0.6mm", "d_m_0.6mm", "flume_tsubaki", "d_m = 0.6 mm",
                (("rheology.d_m", 0.0006),)),
     SeriesCase("mu=0.5", "mu_0.5", "flume_tsubaki", "mu = 0.5", (("rheology.mu", 0.5),)),
-    SeriesCase("mu=1.0", "mu_1.0", "flume_tsubaki", "mu = 1.0", (("rheology.mu", 1.0),)),
     SeriesCase("A=collision-angle", "A_collision_angle", "flume_tsubaki",
                "A = collision-angle", (("rheology.A", "collision-angle"),)),
     SeriesCase("A=shear-only", "A_shear_only", "flume_tsubaki", "A = shear-only",

@@ -69,6 +69,8 @@ def build_boundaries(case: Case, state):
 
 
 def build_stepper(case: Case) -> ExplicitMPS:
+    if case.numerics.backend == "cuda":
+        return _cuda_stepper(case)
     state, domain = build(case)
     state, boundaries = build_boundaries(case, state)
     d0 = case.particles.d0
@@ -81,6 +83,14 @@ def build_stepper(case: Case) -> ExplicitMPS:
                             n.courant_viscous, n.fixed_dt)
     return ExplicitMPS(state, domain, kernel, build_rheology(case), model, limits,
                        skin=n.neighbour_skin, boundaries=boundaries)
+
+
+def _cuda_stepper(case: Case):
+    """The same solver on an NVIDIA GPU (docs/gpu.md); without a usable GPU (or the CUDA
+    simulator) ``build_cuda_stepper`` stops with a CaseError that says why."""
+    from .cuda import build_cuda_stepper
+
+    return build_cuda_stepper(case)
 
 
 def prepare_output(out: Path, force: bool) -> Path:

@@ -506,3 +506,23 @@ def _scaled(value: float | None, factor: float) -> float | None:
 
 def _verdict(agrees: bool | None) -> str:
     return {True: "yes", False: "no", None: "—"}[agrees]
+
+
+def resolution_table(reproductions: dict[str, Path]) -> str:
+    """Markdown table of every finding across several reproductions (label -> directory
+    holding reproduction.json, e.g. one per d0): which conclusions hold at which resolution."""
+    results = {label: read_json(Path(folder) / JSON_FILE) for label, folder in
+               reproductions.items()}
+    labels = list(results)
+    header = "| finding | paper | " + " | ".join(labels) + " |"
+    lines = [header, "|---|---|" + "---|" * len(labels)]
+    first = next(iter(results.values()), {})
+    for index, finding in enumerate(first.get("findings", [])):
+        cells = []
+        for label in labels:
+            found = results[label].get("findings", [])
+            mine = found[index] if index < len(found) else None
+            cells.append(NO_DATA if mine is None else
+                         f"{mine['value']} ({_verdict(mine['agrees'])})")
+        lines.append(f"| {finding['text']} | {finding['paper']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

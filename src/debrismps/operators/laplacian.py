@@ -34,7 +34,7 @@ def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours,
     uz = velocity[i, 2]
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        _, _, _, r2, w = weighted_pair(position, i, j, period, re)
+        w = weighted_pair(position, i, j, period, re)[4]
         vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
         ax += (vx - ux) * w
         ay += (vy - uy) * w

@@ -1,7 +1,28 @@
-"""Geometry of one particle pair, with the minimum-image rule on periodic axes."""
+"""Geometry of one particle pair, with the minimum-image rule on periodic axes.
+
+These functions are also compiled for the GPU (``debrismps.cuda``), whose target knows
+``math.sqrt`` but not ``np.sqrt`` and ``np.rint``: hence ``math.sqrt`` (the same instruction on
+the CPU) and ``rint``, which is ``np.rint`` on the CPU and gets its GPU version from
+``debrismps.cuda``.
+"""
+
+import math
 
 import numpy as np
 from numba import njit
+from numba.core.extending import overload
+
+
+def rint(x: float) -> float:
+    """x rounded to the nearest integer, halves to even (``np.rint``)."""
+    return np.rint(x)
+
+
+@overload(rint, target="cpu", inline="always", jit_options={"fastmath": True})
+def _rint_cpu(x):
+    # np.rint itself: round() would compile the minimum image differently (fused
+    # multiply-add) and change the last bit of periodic runs.
+    return lambda x: np.rint(x)
 
 from .kernel import weight
 
@@ -10,7 +31,7 @@ from .kernel import weight
 def wrap(d: float, period: float) -> float:
     """Shortest signed separation along an axis of the given period (0 = not periodic)."""
     if period > 0.0:
-        return d - period * np.rint(d / period)
+        return d - period * rint(d / period)
     return d
 
 
@@ -27,4 +48,4 @@ def pair_vector(position, i, j, period):
 def weighted_pair(position, i, j, period, re):
     """r_ij, its squared length and the weight w(|r_ij|) (0 beyond re)."""
     dx, dy, dz, r2 = pair_vector(position, i, j, period)
-    return dx, dy, dz, r2, weight(np.sqrt(r2), re)
+    return dx, dy, dz, r2, weight(math.sqrt(r2), re)

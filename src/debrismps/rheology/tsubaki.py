@@ -76,28 +76,54 @@ def tsubaki_stress(gamma_dot, k0, a_xz, a_xx, a_zz):
     return k0 * a_xz * abs(gamma_dot) * gamma_dot, k0 * a_xx * g2, k0 * a_zz * g2
 
 
+@njit(inline="always", cache=True)
+def is_stressed_at(kind, start, neighbours, i):
+    """Whether particle i needs a stress: fluid, or a no-slip wall particle with a fluid
+    particle in its neighbour list (the list holds every pair the step can bring within re)."""
+    if kind[i] == FLUID:
+        return True
+    if kind[i] == WALL_NOSLIP:
+        for k in range(start[i], start[i + 1]):
+            if kind[neighbours[k]] == FLUID:
+                return True
+    return False
+
+
 @njit(parallel=True, cache=True)
 def stressed_particles(kind, start, neighbours):
-    """Fluid particles, and no-slip wall particles with a fluid particle in their neighbour
-    list: only those need a stress (the list holds every pair the step can bring within re)."""
+    """The particles that need a stress (``is_stressed_at``)."""
     n = kind.shape[0]
     keep = np.zeros(n, dtype=np.bool_)
     for i in prange(n):
-        if kind[i] == FLUID:
-            keep[i] = True
-        elif kind[i] == WALL_NOSLIP:
-            for k in range(start[i], start[i + 1]):
-                if kind[neighbours[k]] == FLUID:
-                    keep[i] = True
-                    break
+        keep[i] = is_stressed_at(kind, start, neighbours, i)
     return np.flatnonzero(keep)
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def stress_at(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
+              background, stress, viscosity, i):
+    """Write particle i's stress and kinematic viscosity nu = K0 |A_xz| |g| / rho + nu_w from
+    its shear rate; returns (1 if the cap was used else 0, |g| if i is fluid else 0)."""
+    g = rate[i]
+    capped = 0
+    if abs(g) > gamma_dot_max:
+        g = gamma_dot_max if g > 0 else -gamma_dot_max
+        capped = 1
+    t_xz, t_xx, t_zz = tsubaki_stress(g, k0, a_xz, a_xx, a_zz)
+    stress[i, 0, 0] = t_xx
+    stress[i, 2, 2] = t_zz
+    if include_shear:
+        stress[i, 0, 2] = t_xz
+        stress[i, 2, 0] = t_xz
+    viscosity[i] = k0 * abs(a_xz) * abs(g) / density + background
+    return capped, (abs(g) if kind[i] == FLUID else 0.0)
 
 
 @njit(parallel=True, fastmath=True, cache=True)
 def stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
                       background, targets, stress, viscosity):
-    """Stress and kinematic viscosity nu = K0 |A_xz| |g| / rho + nu_w of the particles
-    ``targets`` from their shear rate; returns (cap uses, largest |g| of a fluid particle).
+    """Stress and kinematic viscosity (``stress_at``) of the particles ``targets`` from their
+    shear rate; returns (cap uses, largest |g| of a fluid particle).
 
     Without ``include_shear`` tau_xz is left out of ``stress``: it then acts through
     ``viscosity`` in the compact Laplacian.
@@ -106,20 +132,9 @@ def stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_s
     capped = np.zeros(n, dtype=np.int64)
     fluid_rate = np.zeros(n)
     for t in prange(n):
-        i = targets[t]
-        g = rate[i]
-        if abs(g) > gamma_dot_max:
-            g = gamma_dot_max if g > 0 else -gamma_dot_max
-            capped[t] = 1
-        t_xz, t_xx, t_zz = tsubaki_stress(g, k0, a_xz, a_xx, a_zz)
-        stress[i, 0, 0] = t_xx
-        stress[i, 2, 2] = t_zz
-        if include_shear:
-            stress[i, 0, 2] = t_xz
-            stress[i, 2, 0] = t_xz
-        viscosity[i] = k0 * abs(a_xz) * abs(g) / density + background
-        if kind[i] == FLUID:
-            fluid_rate[t] = abs(g)
+        capped[t], fluid_rate[t] = stress_at(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max,
+                                             include_shear, density, background, stress,
+                                             viscosity, targets[t])
     return capped.sum(), (fluid_rate.max() if n > 0 else 0.0)
 
 
@@ -143,48 +158,61 @@ def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign, own_xx, own_xz, ow
     return t_xx * dx + t_xz * dz, 0.0, t_xz * dx + t_zz * dz
 
 
+@njit(inline="always", fastmath=True, cache=True)
+def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                            stress, form_sign, viscosity, divergence_scale, laplacian_scale, i):
+    """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i, in one
+    neighbour loop: the MPS tensor divergence and the compact variable-viscosity Laplacian
+    (nu_ij: mean of two fluid particles, the fluid particle's own against a wall)."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    v0 = 0.0
+    v1 = 0.0
+    v2 = 0.0
+    own_xx = stress[i, 0, 0]
+    own_xz = stress[i, 0, 2]
+    own_zz = stress[i, 2, 2]
+    own_nu = viscosity[i]
+    u0 = velocity[i, 0]
+    u1 = velocity[i, 1]
+    u2 = velocity[i, 2]
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
+        if r2 == 0.0:  # coincident: no direction (never in a sane run)
+            continue
+        c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign,
+                                 own_xx, own_xz, own_zz)
+        f = w / r2
+        s0 += f * c0
+        s1 += f * c1
+        s2 += f * c2
+        nu = 0.5 * (own_nu + viscosity[j]) if kind[j] == FLUID else own_nu
+        ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
+        v0 += nu * (ux - u0) * w
+        v1 += nu * (uy - u1) * w
+        v2 += nu * (uz - u2) * w
+    return (divergence_scale * s0 + laplacian_scale * v0,
+            divergence_scale * s1 + laplacian_scale * v1,
+            divergence_scale * s2 + laplacian_scale * v2)
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours, re, n0, lam,
                              period, stress, form_sign, inverse_density, viscosity, targets, out):
-    """out_i += (1/rho) div(tau)_i + div(nu grad u)_i for the particles ``targets``, in one
-    neighbour loop: the MPS tensor divergence and the compact variable-viscosity Laplacian
-    (nu_ij: mean of two fluid particles, the fluid particle's own against a wall)."""
+    """out_i += (1/rho) div(tau)_i + div(nu grad u)_i for the particles ``targets``
+    (``tsubaki_acceleration_at``)."""
     divergence_scale = inverse_density * DIMENSIONS / n0
     laplacian_scale = 2.0 * DIMENSIONS / (lam * n0)
     for t in prange(targets.shape[0]):
         i = targets[t]
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        v0 = 0.0
-        v1 = 0.0
-        v2 = 0.0
-        own_xx = stress[i, 0, 0]
-        own_xz = stress[i, 0, 2]
-        own_zz = stress[i, 2, 2]
-        own_nu = viscosity[i]
-        u0 = velocity[i, 0]
-        u1 = velocity[i, 1]
-        u2 = velocity[i, 2]
-        for k in range(start[i], start[i + 1]):
-            j = neighbours[k]
-            dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-            if r2 == 0.0:  # coincident: no direction (never in a sane run)
-                continue
-            c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign,
-                                     own_xx, own_xz, own_zz)
-            f = w / r2
-            s0 += f * c0
-            s1 += f * c1
-            s2 += f * c2
-            nu = 0.5 * (own_nu + viscosity[j]) if kind[j] == FLUID else own_nu
-            ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
-            v0 += nu * (ux - u0) * w
-            v1 += nu * (uy - u1) * w
-            v2 += nu * (uz - u2) * w
-        out[i, 0] += divergence_scale * s0 + laplacian_scale * v0
-        out[i, 1] += divergence_scale * s1 + laplacian_scale * v1
-        out[i, 2] += divergence_scale * s2 + laplacian_scale * v2
+        a0, a1, a2 = tsubaki_acceleration_at(position, velocity, kind, normal, start,
+                                             neighbours, re, period, stress, form_sign,
+                                             viscosity, divergence_scale, laplacian_scale, i)
+        out[i, 0] += a0
+        out[i, 1] += a1
+        out[i, 2] += a2
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,8 @@ Each kernel visits one particle per iteration and gathers from its neighbours; i
 set of arrays and writes another, so the result does not depend on the visiting order.
 """
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
@@ -15,33 +17,79 @@ from ..operators.kernel import weight
 from ..operators.pair import pair_vector
 
 
+@njit(inline="always", fastmath=True, cache=True)
+def predict_at(position, velocity, kind, acceleration, body_force, dt, position_out,
+               velocity_out, i):
+    """Steps 2-3 for particle i: u* = u + dt (a + g), x* = x + dt u* if it is fluid; an inlet
+    particle moves at its prescribed velocity; a wall particle stays."""
+    if kind[i] == FLUID:
+        for a in range(3):
+            u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])
+            velocity_out[i, a] = u
+            position_out[i, a] = position[i, a] + dt * u
+    elif kind[i] == INLET:
+        for a in range(3):
+            velocity_out[i, a] = velocity[i, a]
+            position_out[i, a] = position[i, a] + dt * velocity[i, a]
+    else:
+        for a in range(3):
+            velocity_out[i, a] = velocity[i, a]
+            position_out[i, a] = position[i, a]
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def predict(position, velocity, kind, acceleration, body_force, dt, position_out, velocity_out):
-    """Steps 2-3: u* = u + dt (a + g), x* = x + dt u* for fluid particles; inlet particles
-    move at their prescribed velocity; walls stay."""
+    """Steps 2-3 (``predict_at``) for every particle."""
     for i in prange(position.shape[0]):
-        if kind[i] == FLUID:
-            for a in range(3):
-                u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])
-                velocity_out[i, a] = u
-                position_out[i, a] = position[i, a] + dt * u
-        elif kind[i] == INLET:
-            for a in range(3):
-                velocity_out[i, a] = velocity[i, a]
-                position_out[i, a] = position[i, a] + dt * velocity[i, a]
-        else:
-            for a in range(3):
-                velocity_out[i, a] = velocity[i, a]
-                position_out[i, a] = position[i, a]
+        predict_at(position, velocity, kind, acceleration, body_force, dt, position_out,
+                   velocity_out, i)
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0, period, limit2,
+                            restitution, density, sound_speed, velocity_out, number_density,
+                            pressure, collisions, slot, i):
+    """Steps 4-5 for particle i: its velocity after the collisions at x* (if it is fluid),
+    its number density and pressure at x*; adds how many collisions changed it to
+    ``collisions[slot]``.
+
+    The count is kept in the array, not in a local: a local counter lets the compiler
+    reorder the density sum, and the CPU result would no longer be the same to the bit.
+    """
+    total = 0.0
+    fluid = kind[i] == FLUID
+    ux = velocity[i, 0]
+    uy = velocity[i, 1]
+    uz = velocity[i, 2]
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        dx, dy, dz, r2 = pair_vector(position, i, j, period)
+        total += weight(math.sqrt(r2), re)  # math.sqrt: the GPU target has no np.sqrt
+        if fluid and r2 < limit2:
+            ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
+                                           velocity[j, 2], dx, dy, dz, r2, restitution)
+            if ex != 0.0 or ey != 0.0 or ez != 0.0:
+                collisions[slot] += 1
+            cx += ex
+            cy += ey
+            cz += ez
+    velocity_out[i, 0] = ux + cx
+    velocity_out[i, 1] = uy + cy
+    velocity_out[i, 2] = uz + cz
+    number_density[i] = total
+    pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
 
 
 @njit(parallel=True, fastmath=True, cache=True)
 def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, period,
                          collision_distance, restitution, density, sound_speed, targets,
                          velocity_out, number_density, pressure):
-    """Steps 4-5 fused: collisions at x*, then number density and pressure at x*, for the
-    particles ``targets`` (those with a neighbour list); ``velocity_out`` must already hold u*
-    for the others.
+    """Steps 4-5 fused (``collide_and_compress_at``) for the particles ``targets`` (those with
+    a neighbour list); ``velocity_out`` must already hold u* for the others. Returns the
+    number of collisions.
 
     Collisions change velocities only, so the number density at x* can be summed in the same
     neighbour loop.
@@ -49,52 +97,45 @@ def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, pe
     limit2 = collision_distance * collision_distance
     collisions = np.zeros(targets.shape[0], dtype=np.int64)
     for t in prange(targets.shape[0]):
-        i = targets[t]
-        total = 0.0
-        fluid = kind[i] == FLUID
-        ux = velocity[i, 0]
-        uy = velocity[i, 1]
-        uz = velocity[i, 2]
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = neighbours[k]
-            dx, dy, dz, r2 = pair_vector(position, i, j, period)
-            total += weight(np.sqrt(r2), re)
-            if fluid and r2 < limit2:
-                ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
-                                               velocity[j, 2], dx, dy, dz, r2, restitution)
-                if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                    collisions[t] += 1
-                cx += ex
-                cy += ey
-                cz += ez
-        velocity_out[i, 0] = ux + cx
-        velocity_out[i, 1] = uy + cy
-        velocity_out[i, 2] = uz + cz
-        number_density[i] = total
-        pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
+        collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0, period,
+                                limit2, restitution, density, sound_speed, velocity_out,
+                                number_density, pressure, collisions, t, targets[t])
     return collisions.sum()
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def correct_at(position, velocity, pressure, start, neighbours, re, n0, period, form, density,
+               dt, position_out, velocity_out, i):
+    """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
+    gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period, form, i)
+    ax = -gx / density
+    ay = -gy / density
+    az = -gz / density
+    velocity_out[i, 0] = velocity[i, 0] + dt * ax
+    velocity_out[i, 1] = velocity[i, 1] + dt * ay
+    velocity_out[i, 2] = velocity[i, 2] + dt * az
+    position_out[i, 0] = position[i, 0] + dt * dt * ax
+    position_out[i, 1] = position[i, 1] + dt * dt * ay
+    position_out[i, 2] = position[i, 2] + dt * dt * az
 
 
 @njit(parallel=True, fastmath=True, cache=True)
 def correct(position, velocity, pressure, start, neighbours, re, n0, period, form,
             density, dt, targets, position_out, velocity_out):
-    """Steps 6-7: u = u* - dt grad(p)/rho, x = x* + dt (u - u*) for the particles ``targets``
-    (fluid); the output arrays must already hold x* and u* for every other particle."""
+    """Steps 6-7 (``correct_at``) for the particles ``targets`` (fluid); the output arrays
+    must already hold x* and u* for every other particle."""
     for t in prange(targets.shape[0]):
-        i = targets[t]
-        gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period, form, i)
-        ax = -gx / density
-        ay = -gy / density
-        az = -gz / density
-        velocity_out[i, 0] = velocity[i, 0] + dt * ax
-        velocity_out[i, 1] = velocity[i, 1] + dt * ay
-        velocity_out[i, 2] = velocity[i, 2] + dt * az
-        position_out[i, 0] = position[i, 0] + dt * dt * ax
-        position_out[i, 1] = position[i, 1] + dt * dt * ay
-        position_out[i, 2] = position[i, 2] + dt * dt * az
+        correct_at(position, velocity, pressure, start, neighbours, re, n0, period, form,
+                   density, dt, position_out, velocity_out, targets[t])
+
+
+@njit(inline="always", cache=True)  # no fastmath: it must see NaN and infinity
+def fluid_speed2_at(velocity, kind, i):
+    """|u_i|^2 of a fluid particle (inf if it is not finite), 0 for any other."""
+    if kind[i] != FLUID:
+        return 0.0
+    s = velocity[i, 0] ** 2 + velocity[i, 1] ** 2 + velocity[i, 2] ** 2
+    return s if math.isfinite(s) else math.inf  # math: the GPU target has no np.isfinite
 
 
 @njit(parallel=True, cache=True)  # no fastmath: it must see NaN and infinity
@@ -103,9 +144,7 @@ def fluid_speed_stats(velocity, kind):
     n = velocity.shape[0]
     speed2 = np.zeros(n)
     for i in prange(n):
-        if kind[i] == FLUID:
-            s = velocity[i, 0] ** 2 + velocity[i, 1] ** 2 + velocity[i, 2] ** 2
-            speed2[i] = s if np.isfinite(s) else np.inf
+        speed2[i] = fluid_speed2_at(velocity, kind, i)
     if n == 0:
         return 0.0, 0.0
     return np.sqrt(speed2.max()), speed2.sum()

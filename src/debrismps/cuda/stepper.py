@@ -1,0 +1,352 @@
+"""``CudaExplicitMPS``: the explicit MPS step of ``ExplicitMPS`` with every pass on the device.
+
+The interface is the CPU stepper's (``step``, ``time``, ``state``, ``counters``,
+``next_dt``, ``speed_stats``, ``neighbourhood``, ``checkpoint_state``, ``restore``, ...), so
+``Simulation``, the output writers and the checkpoints take either. The step runs as a
+sequence of kernels on one stream; the host reads back one small summary per step (what the
+time step and the health check need) and, at a rebuild of the neighbour list, the particle
+and pair counts that size the arrays. ``state`` is a host copy, made field by field when read.
+"""
+
+from __future__ import annotations
+
+import time as clock
+from dataclasses import fields
+
+import numpy as np
+from numba import cuda
+
+from ..case import CaseError
+from ..domain import Domain
+from ..kinds import Kind
+from ..operators.gradient import FORMS
+from ..operators.kernel import DIMENSIONS, KernelConstants
+from ..rheology import Newtonian, Rheology, Tsubaki
+from ..rheology.base import Neighbourhood
+from ..solver.stepper import PHASES, ExplicitMPS, FluidModel, StepCounters, _section
+from ..solver.timestep import TimeStepLimits
+from ..state import ParticleState
+from . import kernels
+from .device import SIMULATED, THREADS, blocks, require_device
+from .neighbours import DeviceNeighbourList
+from .particles import DeviceParticles, HostState, Reorder, zero_idle
+
+
+class _DeviceNewtonian:
+    """nu lap(u) on the device for a ``Newtonian`` law."""
+
+    def __init__(self, law: Newtonian, kernel: KernelConstants):
+        self.law = law
+        self.scale = law.kinematic_viscosity * 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)
+
+    def reset(self, particles: DeviceParticles, nl: DeviceNeighbourList) -> None:
+        pass
+
+    def add_acceleration(self, particles, nl, re, period, summary) -> None:
+        if self.law.kinematic_viscosity == 0.0:
+            return  # the acceleration array stays zero
+        p = particles
+        kernels.viscous[blocks(p.size), THREADS](p.position, p.velocity, p.kind, p.normal,
+                                                 nl.start, nl.neighbours, re, period,
+                                                 self.scale, p.acceleration)
+
+    def after_step(self, summary: np.ndarray) -> None:
+        pass
+
+
+class _DeviceTsubaki:
+    """The Tsubaki law on the device: shear rate and stress, then the stress divergence with
+    the variable-viscosity Laplacian (``Tsubaki.add_acceleration``)."""
+
+    def __init__(self, law: Tsubaki, kernel: KernelConstants):
+        p = law.parameters
+        self.law = law
+        self.p = p
+        self.rate_scale = DIMENSIONS / kernel.n0
+        self.divergence_scale = (1.0 / p.density) * DIMENSIONS / kernel.n0
+        self.laplacian_scale = 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)
+        self.tensor = p.shear == "tensor"
+        self._size = -1
+
+    def reset(self, particles: DeviceParticles, nl: DeviceNeighbourList) -> None:
+        n = particles.size
+        if n != self._size:
+            self.rate = cuda.device_array(n)
+            self.stress = cuda.to_device(np.zeros((n, 3, 3)))
+            self.viscosity = cuda.device_array(n)
+            self.stressed = cuda.device_array(n, np.uint8)
+            self._size = n
+        kernels.stressed_flags[blocks(n), THREADS](particles.kind, nl.start, nl.neighbours,
+                                                   self.stressed)
+
+    def add_acceleration(self, particles, nl, re, period, summary) -> None:
+        p, law, n = particles, self.p, particles.size
+        kernels.tsubaki_stress[blocks(n), THREADS](
+            p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
+            self.rate_scale, self.stressed, law.k0, law.a_xz, law.a_xx, law.a_zz,
+            law.gamma_dot_max, self.tensor, law.density,
+            0.0 if self.tensor else law.background_viscosity,
+            law.background_viscosity if self.tensor else -1.0, law.background_viscosity,
+            self.rate, self.stress, self.viscosity, summary)
+        kernels.tsubaki_acceleration[blocks(n), THREADS](
+            p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
+            self.stress, -1.0 if law.form == 0 else 1.0, self.viscosity, self.divergence_scale,
+            self.laplacian_scale, p.acceleration)
+
+    def after_step(self, summary: np.ndarray) -> None:
+        self.law.capped_total += int(summary[kernels.CAPPED])
+        self.law.max_shear_rate = float(summary[kernels.MAX_SHEAR_RATE])
+
+
+def _device_rheology(rheology: Rheology, kernel: KernelConstants):
+    if isinstance(rheology, Newtonian):
+        return _DeviceNewtonian(rheology, kernel)
+    if isinstance(rheology, Tsubaki):
+        return _DeviceTsubaki(rheology, kernel)
+    raise CaseError(f"the CUDA backend does not support the {rheology.name!r} rheology; use "
+                    f"backend = 'cpu'")
+
+
+class _PhaseClock:
+    """Time between marks of the step on the device's timeline (CUDA events), read after
+    the step's one synchronisation; host clocks on the simulator, which runs synchronously."""
+
+    def __init__(self, marks: int):
+        self._events = None if SIMULATED else [cuda.event() for _ in range(marks)]
+        self._times = [0.0] * marks
+
+    def mark(self, k: int) -> None:
+        if self._events is None:
+            self._times[k] = clock.perf_counter()
+        else:
+            self._events[k].record()
+
+    def seconds(self, a: int, b: int) -> float:
+        """Seconds from mark a to mark b (both recorded and completed)."""
+        if self._events is None:
+            return self._times[b] - self._times[a]
+        return cuda.event_elapsed_time(self._events[a], self._events[b]) / 1e3
+
+
+class CudaExplicitMPS:
+    """Advances a particle state in time on a CUDA device; the CPU ``ExplicitMPS``'s
+    interface and results (to round-off)."""
+
+    def __init__(self, state: ParticleState, domain: Domain, kernel: KernelConstants,
+                 rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
+                 skin: float = 0.3, time: float = 0.0, boundaries: tuple = ()):
+        self.device = require_device()
+        if boundaries:
+            raise CaseError("the CUDA backend does not yet support [inflow] (open boundaries "
+                            "change the particle set); use backend = 'cpu'")
+        self.domain = domain
+        self.kernel = kernel
+        self.rheology = rheology
+        self.model = model
+        self.limits = limits
+        self.time = time
+        self.boundaries: list = []
+        self.counters = StepCounters()
+        self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
+        self.last_dt = 0.0
+        self.form = FORMS[model.pressure_gradient]
+        self.neighbour_list = DeviceNeighbourList(domain, kernel.re, skin * kernel.d0)
+        self._reorder = Reorder(domain, self.neighbour_list.grid)
+        self._law = _device_rheology(rheology, kernel)
+        self._body_force = cuda.to_device(np.asarray(model.body_force, dtype=np.float64))
+        self._period = cuda.to_device(domain.period)
+        self._summary = cuda.device_array(kernels.SUMMARY_SIZE)
+        self._summary_host = np.zeros(kernels.SUMMARY_SIZE)
+        self._clock = _PhaseClock(7)
+        self._load(state)
+        self._rebuild()
+        self._update_density()
+        self._measure()
+
+    @classmethod
+    def from_stepper(cls, stepper: ExplicitMPS) -> CudaExplicitMPS:
+        """The device twin of a CPU stepper at its current time (its state, case and law)."""
+        return cls(stepper.state, stepper.domain, stepper.kernel, stepper.rheology,
+                   stepper.model, stepper.limits,
+                   skin=stepper.neighbour_list.skin / stepper.kernel.d0, time=stepper.time,
+                   boundaries=tuple(stepper.boundaries))
+
+    # --- the state on the host -------------------------------------------------------------
+
+    @property
+    def state(self) -> ParticleState:
+        """Host copy of the particle state (read-only arrays, copied when read)."""
+        return self._host
+
+    @state.setter
+    def state(self, state: ParticleState) -> None:
+        """Replace the particle state: uploaded, then sorted and listed as at the start."""
+        self._load(state)
+        self._rebuild()
+        self._measure()
+
+    def _load(self, state: ParticleState) -> None:
+        self._particles = DeviceParticles(state)
+        self._host = HostState(self._particles)
+
+    @property
+    def fluid(self) -> np.ndarray:
+        return np.flatnonzero(self.state.kind == Kind.FLUID)
+
+    @property
+    def listed(self) -> np.ndarray:
+        return np.flatnonzero(self.neighbour_list.host()[2])
+
+    @property
+    def neighbourhood(self) -> Neighbourhood:
+        """The neighbour list on the host (copied once per build), for analysis and output."""
+        start, neighbours, _ = self.neighbour_list.host()
+        k = self.kernel
+        return Neighbourhood(start, neighbours, k.re, k.n0, k.lam, self.domain.period,
+                             self.fluid, False)
+
+    # --- bookkeeping -----------------------------------------------------------------------
+
+    def _rebuild(self) -> None:
+        p = self._particles
+        escaped = self._reorder(p)
+        if escaped is not None:
+            self.counters.removed_outside += len(escaped[0])
+            self.escaped = escaped
+        self._build_list(p.position)
+
+    def _build_list(self, position) -> None:
+        p = self._particles
+        nl = self.neighbour_list
+        nl.build(position, p.kind)
+        zero_idle(p, nl.active)
+        self._law.reset(p, nl)
+
+    def _update_density(self) -> None:
+        """Number density and pressure of the current positions (for output at t = 0)."""
+        self._collide(0.0)
+        self._particles.step_version += 1
+
+    def _collide(self, collision_distance: float) -> None:
+        p, nl, k, m = self._particles, self.neighbour_list, self.kernel, self.model
+        kernels.collide_and_compress[blocks(p.size), THREADS](
+            p.position, p.velocity, p.kind, nl.active, nl.start, nl.neighbours, k.re, k.n0,
+            self._period, collision_distance * collision_distance, m.restitution, m.density,
+            m.sound_speed, p.velocity_work, p.number_density, p.pressure, p.collisions)
+
+    def _measure(self) -> None:
+        """Fill the summary from the current state (one read-back)."""
+        kernels.clear_summary[1, 1](self._summary)
+        self._reduce()
+        self._summary.copy_to_host(self._summary_host)
+
+    def _reduce(self) -> None:
+        p = self._particles
+        kernels.measure[blocks(p.size), THREADS](p.position, self.neighbour_list.reference,
+                                                 p.velocity, p.kind, p.collisions, self._period,
+                                                 self._summary)
+
+    def speed_stats(self) -> tuple[float, float]:
+        """Largest fluid speed and sum of |u|^2 over fluid particles (from the last step)."""
+        s = self._summary_host
+        return float(np.sqrt(s[kernels.MAX_SPEED2])), float(s[kernels.SPEED2_SUM])
+
+    def next_dt(self) -> float:
+        max_speed, _ = self.speed_stats()
+        return self.limits(max_speed, self.rheology.max_kinematic_viscosity())
+
+    def _needs_rebuild(self, advance: float) -> bool:
+        moved = float(np.sqrt(self._summary_host[kernels.MAX_MOVED2]))
+        return 2.0 * (moved + advance) >= self.neighbour_list.skin
+
+    # --- the step ---------------------------------------------------------------------------
+
+    def step(self, dt: float | None = None) -> float:
+        if dt is None:
+            dt = self.next_dt()
+        max_speed, _ = self.speed_stats()
+        marks = self._clock
+        marks.mark(0)
+        if self._needs_rebuild(2.0 * dt * max_speed):
+            self._rebuild()
+        p, nl, k, m = self._particles, self.neighbour_list, self.kernel, self.model
+        grid = blocks(p.size)
+        kernels.clear_summary[1, 1](self._summary)
+        marks.mark(1)
+
+        self._law.add_acceleration(p, nl, k.re, self._period, self._summary)
+        marks.mark(2)
+
+        kernels.predict[grid, THREADS](p.position, p.velocity, p.kind, p.acceleration,
+                                       self._body_force, dt, p.position_work, p.velocity_work)
+        p.swap_position()
+        p.swap_velocity()
+        marks.mark(3)
+
+        self._collide(m.collision_distance * k.d0)
+        p.swap_velocity()
+        marks.mark(4)
+
+        kernels.correct[grid, THREADS](p.position, p.velocity, p.pressure, p.kind, nl.start,
+                                       nl.neighbours, k.re, k.n0, self._period, self.form,
+                                       m.density, dt, p.position_work, p.velocity_work)
+        p.swap_position()
+        p.swap_velocity()
+        marks.mark(5)
+
+        self._reduce()
+        marks.mark(6)
+        self._summary.copy_to_host(self._summary_host)  # the step's one synchronisation
+        p.step_version += 1
+
+        summary = self._summary_host
+        self._law.after_step(summary)
+        c = self.counters
+        c.steps += 1
+        c.pair_visits += nl.pair_count * self.passes_per_step
+        c.collisions += int(summary[kernels.COLLISIONS])
+        self.time += dt
+        self.last_dt = dt
+        seconds = c.phase_seconds
+        for name, (a, b) in zip(PHASES, ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5))):
+            seconds[name] += marks.seconds(a, b)
+        seconds["neighbours"] += marks.seconds(5, 6)
+        return dt
+
+    @property
+    def passes_per_step(self) -> int:
+        """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
+        return 2 + self.rheology.neighbour_passes
+
+    # --- checkpoints (the CPU stepper's format: either backend resumes the other's) --------
+
+    def checkpoint_state(self) -> dict:
+        c = self.counters
+        # Copies: the host state's arrays are read-only, and a restore may write to these.
+        data = {f"state.{f.name}": np.array(getattr(self.state, f.name))
+                for f in fields(ParticleState)}
+        data.update({
+            "stepper.time": np.array(self.time),
+            "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
+                                          c.removed_outside], dtype=np.int64),
+            "stepper.list_reference": self.neighbour_list.reference.copy_to_host(),
+            "stepper.list_builds": np.array(self.neighbour_list.builds),
+        })
+        for key, value in self.rheology.checkpoint_state().items():
+            data[f"rheology.{key}"] = np.asarray(value)
+        return data
+
+    def restore(self, data: dict) -> None:
+        """Continue from a checkpoint of the same case (``checkpoint_state``, either backend)."""
+        self._load(ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
+                                    for f in fields(ParticleState)}))
+        self.time = float(data["stepper.time"])
+        steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
+        self.counters = StepCounters(steps, pairs, collisions, removed)
+        # The list is rebuilt from the positions it was built from, in the stored particle
+        # order, as the CPU stepper does: the same list.
+        reference = cuda.to_device(np.ascontiguousarray(data["stepper.list_reference"]))
+        self._build_list(reference)
+        self.neighbour_list.builds = int(data["stepper.list_builds"])
+        self.rheology.restore_state(_section(data, "rheology."))
+        self._measure()

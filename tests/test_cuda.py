@@ -1,0 +1,180 @@
+"""The CUDA backend against the CPU one, on tiny cases.
+
+By default (tests/conftest.py) the kernels run on numba's CUDA simulator, which runs each
+thread as Python: a few hundred particles and a few steps only. On a machine with a GPU,
+``NUMBA_ENABLE_CUDASIM=0 pytest tests/test_cuda.py`` runs the same checks on the device.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from debrismps.bench import dam_break_raw
+from debrismps.case import CaseError, load_case, parse_case
+from debrismps.cuda.device import SIMULATED, device_status
+
+usable, where = device_status()
+pytestmark = pytest.mark.skipif(not usable, reason=f"no CUDA device nor simulator: {where}")
+
+if usable:
+    from numba import cuda
+
+    from debrismps.cuda import CudaExplicitMPS, build_cuda_stepper
+    from debrismps.cuda.neighbours import DeviceNeighbourList
+    from debrismps.cuda.scan import Scan
+    from debrismps.cuda.sort import CountingSort
+    from debrismps.kinds import Kind
+    from debrismps.neighbors import NeighbourList
+    from debrismps.run import build_stepper
+    from debrismps.solver.simulation import Simulation
+
+# The device sums each particle's neighbours in the CPU's order with the CPU's per-particle
+# functions, so the two differ only where the compilers round differently (fused multiply-add
+# on the GPU, the scale factors computed on the host): about 1e-16 relative per operation.
+# Over a few steps such differences grow by the step's sensitivity, far from 1e-10; a wrong
+# index, pair or sign shows at 1e-3 or more.
+RELATIVE = 1e-10
+
+
+def tiny_dam_break(law: str):
+    """A dam break periodic across, 6 particles wide (the fewest a periodic axis allows):
+    about 560 particles."""
+    d0 = 0.025
+    raw = dam_break_raw(d0, law)
+    raw["geometry"].update(length=8 * d0, width=6 * d0, height=6 * d0, column_length=3 * d0,
+                           column_height=5 * d0, periodic_y=True)
+    return parse_case(raw)
+
+
+def tiny_slope_layer(**changes):
+    """The Tsubaki uniform-flow case (periodic in x and y) in a box of 6 x 6 x 4 particles,
+    on a bed of 3 layers: 252 particles."""
+    from importlib import resources
+    path = resources.files("debrismps").joinpath("examples", "uniform_tsubaki.toml")
+    with resources.as_file(path) as file:
+        return load_case(file, {"geometry.length": 0.03, "geometry.width": 0.03,
+                                "geometry.depth": 0.02, **changes})
+
+
+def by_id(state):
+    order = np.argsort(state.id)
+    return {name: np.asarray(getattr(state, name))[order]
+            for name in ("id", "position", "velocity", "pressure", "number_density")}
+
+
+def assert_same_state(cpu, gpu):
+    a, b = by_id(cpu.state), by_id(gpu.state)
+    np.testing.assert_array_equal(a["id"], b["id"])
+    for name in ("position", "velocity", "pressure", "number_density"):
+        scale = max(float(np.abs(a[name]).max()), 1e-300)
+        error = float(np.abs(a[name] - b[name]).max()) / scale
+        assert error <= RELATIVE, f"{name}: relative difference {error:.2e}"
+    assert math.isclose(cpu.time, gpu.time, rel_tol=1e-12)
+
+
+def step_both(case, steps):
+    cpu = build_stepper(case)
+    gpu = build_cuda_stepper(case)
+    assert_same_state(cpu, gpu)
+    for _ in range(steps):
+        assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
+        assert_same_state(cpu, gpu)
+    return cpu, gpu
+
+
+def test_newtonian_dam_break_matches_cpu():
+    cpu, gpu = step_both(tiny_dam_break("newtonian"), steps=2)
+    assert gpu.counters.steps == 2
+    assert gpu.counters.pair_visits == cpu.counters.pair_visits
+    assert gpu.speed_stats() == pytest.approx(cpu.speed_stats(), rel=1e-12)
+    assert gpu.next_dt() == pytest.approx(cpu.next_dt(), rel=1e-12)
+    np.testing.assert_array_equal(gpu.listed, cpu.listed)
+
+    # The host state is a copy made when read, once per change of the device state.
+    state = gpu.state
+    before = state.position
+    assert state.position is before
+    with pytest.raises(ValueError):
+        before[0, 0] = 1.0  # read-only: writing would not reach the device
+    with pytest.raises(AttributeError):
+        state.velocity = np.zeros((state.size, 3))
+    gpu.step()
+    assert gpu.state.position is not before
+    assert state.count(Kind.FLUID) == cpu.state.count(Kind.FLUID)
+
+
+def test_tsubaki_slope_layer_matches_cpu():
+    """Without a skin the list is rebuilt at every step: the skin rule, the sort by
+    (fluid first, cell) and the periodic wrap run on the device as on the CPU."""
+    cpu, gpu = step_both(tiny_slope_layer(**{"numerics.neighbour_skin": 0.0}), steps=2)
+    assert gpu.neighbour_list.builds == cpu.neighbour_list.builds > 1
+    np.testing.assert_array_equal(gpu.state.id, cpu.state.id)
+    assert cpu.rheology.max_shear_rate > 0.0  # the law was exercised
+    assert gpu.rheology.max_shear_rate == pytest.approx(cpu.rheology.max_shear_rate, rel=1e-9)
+    assert gpu.next_dt() == pytest.approx(cpu.next_dt(), rel=1e-12)
+
+
+def test_simulation_checkpoint_and_restore():
+    """The stepper runs under ``Simulation``; its checkpoint continues exactly as the run
+    did, and is the CPU stepper's format (the CPU stepper resumes it)."""
+    case = tiny_slope_layer()
+    if "backend" in type(case.numerics).model_fields:  # the case can ask for the device
+        gpu = build_stepper(tiny_slope_layer(**{"numerics.backend": "cuda"}))
+        assert isinstance(gpu, CudaExplicitMPS)
+    else:
+        gpu = build_cuda_stepper(case)
+    sim = Simulation(gpu, stop_time=1.5 * gpu.next_dt(), max_speed=22.0, max_particles=10_000)
+    assert sim.run().status == "completed"
+    assert gpu.counters.steps == 2
+    data = gpu.checkpoint_state()
+    gpu.step()
+    uninterrupted = np.array(gpu.state.position)
+    gpu.restore(data)
+    gpu.step()
+    assert gpu.counters.steps == 3
+    np.testing.assert_array_equal(gpu.state.position, uninterrupted)
+    cpu = build_stepper(case)
+    cpu.restore(data)
+    cpu.step()
+    assert_same_state(cpu, gpu)
+
+
+def test_device_neighbour_list_equals_cpu(disordered):
+    position, domain, kernel, _ = disordered
+    kind = np.full(len(position), Kind.WALL_NOSLIP, dtype=np.int8)
+    kind[position[:, 2] > 0.03] = Kind.FLUID  # fixed particles far below get no list
+    skin = 0.3 * kernel.d0
+    cpu = NeighbourList(domain, kernel.re, skin)
+    cpu.build(position, moving=kind == Kind.FLUID)
+    device = DeviceNeighbourList(domain, kernel.re, skin)
+    device.build(cuda.to_device(position), cuda.to_device(kind))
+    start, neighbours, active = device.host()
+    assert not active.all()
+    np.testing.assert_array_equal(active, cpu.active)
+    np.testing.assert_array_equal(start, cpu.start)
+    np.testing.assert_array_equal(neighbours, cpu.neighbours)
+    assert device.pair_count == cpu.pair_count
+
+
+def test_counting_sort_and_scan():
+    rng = np.random.default_rng(3)
+    keys = rng.integers(0, 40, 700)
+    sorter = CountingSort(40, len(keys))
+    sorter.sort(cuda.to_device(keys))
+    np.testing.assert_array_equal(sorter.order.copy_to_host(), np.argsort(keys, kind="stable"))
+    expected = np.concatenate([[0], np.cumsum(np.bincount(keys, minlength=40))])
+    np.testing.assert_array_equal(sorter.bucket_start.copy_to_host(), expected)
+    values = rng.integers(0, 9, 70_000 if not SIMULATED else 600).astype(np.int32)
+    out = cuda.device_array(len(values) + 1, np.int64)
+    Scan()(cuda.to_device(values), len(values), out)
+    np.testing.assert_array_equal(out.copy_to_host(), np.concatenate([[0], np.cumsum(values)]))
+
+
+def test_open_boundaries_are_refused():
+    from importlib import resources
+    path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
+    with resources.as_file(path) as file:
+        case = load_case(file)
+    with pytest.raises(CaseError, match="does not yet support"):
+        build_cuda_stepper(case)
