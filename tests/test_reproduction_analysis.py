@@ -71,7 +71,20 @@ def make_run(root: Path, name: str, *, end_time: float = 2.0, front_speed: float
 def test_steady_time_of_a_series_that_settles():
     times = np.round(np.arange(0.0, 2.0 + 1e-9, 0.01), 6)
     depth, velocity = zip(*(settling_gauge(t, 1.3) for t in times))
-    assert steady_after(times, depth, velocity) == (pytest.approx(1.3), "steady")
+    # Averaging over 0.1 s moves a sharp change by at most half that window.
+    assert steady_after(times, depth, velocity) == (pytest.approx(1.3, abs=0.05), "steady")
+
+
+def test_particle_counting_noise_on_a_steady_flow_is_steady():
+    # A gauge counts particles: single readings of a steady flow at d0 = 10 mm scatter by
+    # about +-12 % (about 25 particles in the window); the flow here is steady from 1.0 s.
+    times = np.round(np.arange(0.0, 2.0 + 1e-9, 0.01), 6)
+    rng = np.random.default_rng(7)
+    noise = 1.0 + rng.uniform(-0.12, 0.12, times.size)
+    depth = np.where(times >= 1.0, 0.025 * noise, 0.0125)
+    velocity = np.where(times >= 1.0, 2.0, 1.0)
+    t_steady, note = steady_after(times, depth, velocity)
+    assert note == "steady" and t_steady == pytest.approx(1.0, abs=0.06)
 
 
 def test_a_series_that_never_settles_is_not_steady():
@@ -116,7 +129,7 @@ def test_case_metrics_of_a_complete_run(tmp_path):
     m = case_metrics(make_run(tmp_path, "run"))
     assert m["front_m"]["0.5"] == pytest.approx(0.7)
     assert m["front_m"]["1.5"] == pytest.approx(2.1)
-    assert m["steady_after_s"] == pytest.approx(1.3)
+    assert m["steady_after_s"] == pytest.approx(1.3, abs=0.05)
     assert m["profile_recorded_at_s"] == pytest.approx(2.0)
     assert m["near_bed_velocity_m_s"] == 0.1
     assert m["surface_velocity_m_s"] == 2.4

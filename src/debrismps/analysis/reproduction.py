@@ -12,8 +12,8 @@ an error: a short or failed run still gets a report that says what is missing.
 The rules, chosen so that each reading is reproducible from the files alone:
 
 * steady after: the earliest recorded time t_s such that every gauge reading at the station with
-  t >= t_s has its depth and its mean velocity within +-10 % of their means over the last 0.2 s
-  of the run (the final state). None when the station is dry in that final window, or when the
+  t >= t_s, averaged over 0.1 s, has its depth and its mean velocity within +-10 % of their
+  means over the last 0.2 s of the run (the final state). None when the station is dry in that final window, or when the
   window itself varies by more than +-10 % (not steady by the end).
 * surface velocity: the mean u_x of the highest layer holding at least half as many particles as
   the median occupied layer, so that a few splashed particles above the surface do not count.
@@ -46,6 +46,7 @@ PLANVIEW_TIMES = (0.5, 1.0, 1.5, 2.0)  # s, the paper's Figure 2 panels
 TIME_TOLERANCE = 0.02
 STEADY_WINDOW = 0.2  # s, the final state the steady criterion compares with
 STEADY_TOLERANCE = 0.10
+STEADY_SMOOTHING = 0.1  # s: readings are averaged over this before the band is applied
 # A layer with fewer particles than this fraction of the median layer is splash, not flow.
 SPLASH_FRACTION = 0.5
 FLUME_LENGTH = 2.0  # m, used only if a run's case.json does not give one
@@ -79,20 +80,28 @@ def front_at(times, fronts, t: float) -> float | None:
 
 
 def steady_after(times, depth, velocity, window: float = STEADY_WINDOW,
-                 tolerance: float = STEADY_TOLERANCE) -> tuple[float | None, str]:
+                 tolerance: float = STEADY_TOLERANCE,
+                 smoothing: float = STEADY_SMOOTHING) -> tuple[float | None, str]:
     """(t_s, note) for one station's gauge readings in time order: t_s is the earliest time
-    after which depth and mean velocity stay within ``tolerance`` of their means over the last
-    ``window`` seconds; None with the note saying why (dry at the end, not steady by the end,
-    no data). A dry reading has depth 0 and velocity NaN, so it is never within the band."""
+    after which depth and mean velocity, each averaged over ``smoothing`` seconds centred on
+    the reading, stay within ``tolerance`` of their means over the last ``window`` seconds;
+    None with the note saying why (dry at the end, not steady by the end, no data). A dry
+    reading has depth 0 and velocity NaN, so a window of dry readings is never in the band.
+
+    The averaging is there because a gauge counts particles: at d0 = 10 mm a 25 mm deep flow
+    is about 25 particles in the gauge window, and single readings of a steady flow scatter
+    by +-12 %; their 0.1 s means stay within 2 %."""
     times = np.asarray(times, dtype=float)
-    depth = np.asarray(depth, dtype=float)
-    velocity = np.asarray(velocity, dtype=float)
     if times.size == 0:
         return None, NO_DATA
+    spacing = np.median(np.diff(times)) if times.size > 1 else 1.0
+    width = max(1, int(round(smoothing / spacing))) if spacing > 0 else 1
+    depth = _moving_mean(depth, width)
+    velocity = _moving_mean(velocity, width)
     final = times >= times[-1] - window - 1e-9
     if not np.any(depth[final] > 0):
         return None, DRY
-    wet = final & (depth > 0)
+    wet = final & (depth > 0) & np.isfinite(velocity)
     depth_ref = depth[final].mean()
     velocity_ref = velocity[wet].mean()
     with np.errstate(invalid="ignore"):
@@ -103,6 +112,21 @@ def steady_after(times, depth, velocity, window: float = STEADY_WINDOW,
     outside = np.flatnonzero(~inside)
     first = outside[-1] + 1 if outside.size else 0
     return float(times[first]), "steady"
+
+
+def _moving_mean(values, width: int) -> np.ndarray:
+    """Mean over ``width`` readings centred on each one (fewer at the ends), NaNs left out;
+    NaN where a window holds no finite reading."""
+    values = np.asarray(values, dtype=float)
+    finite = np.isfinite(values)
+    total = np.concatenate([[0.0], np.cumsum(np.where(finite, values, 0.0))])
+    count = np.concatenate([[0], np.cumsum(finite)])
+    index = np.arange(values.size)
+    low = np.clip(index - width // 2, 0, values.size)
+    high = np.clip(index - width // 2 + width, 0, values.size)
+    n = count[high] - count[low]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, (total[high] - total[low]) / np.maximum(n, 1), np.nan)
 
 
 def surface_velocity(u, particles, splash_fraction: float = SPLASH_FRACTION) -> float | None:
@@ -445,9 +469,9 @@ def render_report(result: dict) -> str:
 def _criteria(station: float, findings: list[dict]) -> list[str]:
     rules = (
         (f"Steady after: the earliest recorded time t_s such that every gauge reading at "
-         f"x = {station:g} m with t ≥ t_s has its depth and mean velocity within "
-         f"±{STEADY_TOLERANCE * 100:g} % of their means over the last {STEADY_WINDOW:g} s of "
-         f"the run; "
+         f"x = {station:g} m with t ≥ t_s, averaged over {STEADY_SMOOTHING:g} s, has its depth "
+         f"and mean velocity within ±{STEADY_TOLERANCE * 100:g} % of their means over the last "
+         f"{STEADY_WINDOW:g} s of the run; "
          f"none if the station is dry then (\"{DRY}\") or that window itself varies by more "
          f"(\"{NOT_STEADY}\")."),
         (f"Surface velocity: mean u_x of the highest 1-d0 layer holding at least "
