@@ -160,10 +160,8 @@ def _cuda_bench(args) -> int:
                         f"{error}") from None
     if args.case != "dam_break":
         raise CaseError(f"--backend cuda benchmarks the dam break only, not {args.case!r}")
-    result = run_cuda_bench(args.particles, args.steps)
-    if args.json:
-        import json
-        print(json.dumps(result, indent=2))
+    run_cuda_bench(args.particles, args.steps, warmup=args.warmup, rheology=args.rheology,
+                   as_json=args.json)
     return 0
 
 

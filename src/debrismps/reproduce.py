@@ -148,6 +148,7 @@ def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
     runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress)
     if any(not (runs[k] / "summary.json").is_file() for k in runs):
         return {}, unfinished  # interrupted before every case had started: nothing to compare
+    settings["numba_threads"] = _threads_used(runs.values(), settings["numba_threads"])
     return write_reproduction(Path(out), runs, settings), unfinished
 
 
@@ -161,7 +162,17 @@ def run_sensitivity(out: Path, d0: float = 0.01, end_time: float = 2.0, *,
                                   progress=progress)
     labels = {e.key: e.label for e in SENSITIVITY_CASES}
     started = {k: v for k, v in runs.items() if (v / "summary.json").is_file()}
+    settings["numba_threads"] = _threads_used(started.values(), settings["numba_threads"])
     return write_sensitivity(Path(out), started, labels, settings), unfinished
+
+
+def _threads_used(run_dirs, default):
+    """The numba thread count the runs were made with (kept cases may predate this command);
+    a list if they differ."""
+    used = sorted({read_json(Path(d) / "summary.json").get("machine", {}).get("numba_threads",
+                                                                             default)
+                   for d in run_dirs})
+    return used[0] if len(used) == 1 else used
 
 
 def _settings(series: str, out: Path, d0: float, end_time: float) -> dict:

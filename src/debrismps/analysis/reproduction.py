@@ -414,7 +414,7 @@ def plot_planview_comparison(runs: dict[str, Path], png_path: Path,
     lengths = [read_json(Path(run_dir) / "case.json").get("geometry", {}).get("length")
                for run_dir in runs.values()]
     length = max([x for x in lengths if x] + [0.0]) or FLUME_LENGTH
-    return plot_planview_groups(groups, png_path, x_range=(0.0, length),
+    return plot_planview_groups(groups, png_path, x_range=(0.0, length), dpi=100,
                                 title="Speed of the fluid particles in plan (x–y)")
 
 
