@@ -114,9 +114,8 @@ def scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape, off
     number of neighbours.
 
     ``FILL`` writes to ``buffer[found:]`` and one slot past the last neighbour, so each
-    particle needs a slot more than it has neighbours. ``_scan_pairs`` keeps its own copy of
-    this loop, in which it hands out buffers by chunks of targets: the CPU build is tuned
-    around that.
+    particle needs a slot more than it has neighbours; ``_scan_pairs`` hands one buffer to
+    each chunk of targets.
     """
     c = cell[i]
     cz = c % shape[2]
@@ -165,35 +164,9 @@ def _scan_pairs(position, cell, cell_start, by_cell, cell_position, shape, offse
         buffer = np.empty(capacity if mode == FILL else 1, dtype=np.int32)
         for t in range(chunk * CHUNK, min((chunk + 1) * CHUNK, targets.shape[0])):
             i = targets[t]
-            c = cell[i]
-            cz = c % shape[2]
-            cy = (c // shape[2]) % shape[1]
-            cx = c // (shape[1] * shape[2])
-            xi = position[i, 0]
-            yi = position[i, 1]
-            zi = position[i, 2]
-            found = 0
-            for a in range(offset_count[0]):
-                nx = _neighbour_cell(cx, offsets[0, a], shape[0], period[0] > 0.0)
-                if nx < 0:
-                    continue
-                for b in range(offset_count[1]):
-                    ny = _neighbour_cell(cy, offsets[1, b], shape[1], period[1] > 0.0)
-                    if ny < 0:
-                        continue
-                    row = (nx * shape[1] + ny) * shape[2]
-                    if period[2] > 0.0:  # cells along z may wrap: visit them one by one
-                        for d in range(offset_count[2]):
-                            other = row + _neighbour_cell(cz, offsets[2, d], shape[2], True)
-                            found = _scan_range(by_cell, cell_position, cell_start[other],
-                                                cell_start[other + 1], i, xi, yi, zi, period,
-                                                cutoff2, mode, buffer, found, reached)
-                    else:  # the z cells of one (x, y) row are contiguous: one range
-                        low = max(cz + offsets[2, 0], 0)
-                        high = min(cz + offsets[2, offset_count[2] - 1], shape[2] - 1)
-                        found = _scan_range(by_cell, cell_position, cell_start[row + low],
-                                            cell_start[row + high + 1], i, xi, yi, zi, period,
-                                            cutoff2, mode, buffer, found, reached)
+            found = scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape,
+                                  offsets, offset_count, period, cutoff2, mode, buffer, 0,
+                                  reached, i)
             if mode == FILL:
                 slot = start[i]
                 for k in range(found):
