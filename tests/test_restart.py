@@ -21,39 +21,75 @@ def flume_case(end_time):
                      {"particles.d0": 0.01, "time.end_time": end_time, "output.interval": 0.01})
 
 
-def interrupt_at(monkeypatch, step):
-    from debrismps.solver import stepper as module
-    original = module.ExplicitMPS.step
+def signal_when(monkeypatch, target, name, condition):
+    """Send this process SIGINT (Ctrl-C) from inside ``target.name`` when ``condition`` holds."""
+    import os
+    import signal
+    original = getattr(target, name)
 
-    def step_or_stop(self, dt=None):
-        if self.counters.steps == step:
-            raise KeyboardInterrupt
-        return original(self, dt)
+    def call_and_signal(self, *args, **kwargs):
+        if condition(self):
+            os.kill(os.getpid(), signal.SIGINT)
+        return original(self, *args, **kwargs)
 
-    monkeypatch.setattr(module.ExplicitMPS, "step", step_or_stop)
+    monkeypatch.setattr(target, name, call_and_signal)
 
 
-def test_resumed_run_is_bit_identical(tmp_path, monkeypatch):
-    whole = run_case(flume_case(0.06), tmp_path / "whole", progress=False, figures=False)
-    assert whole["status"] == "completed"
+def at_step_400(m):
+    from debrismps.solver.stepper import ExplicitMPS
+    signal_when(m, ExplicitMPS, "step", lambda stepper: stepper.counters.steps == 400)
 
+
+def while_particles_enter(m):
+    # Inside the inflow's update, between adding particles and the rebuild that lists them:
+    # the stop must wait for the end of the step.
+    from debrismps.boundaries.inflow import Inflow
+    original = Inflow.apply
+
+    def apply_and_signal(self, stepper):
+        import os
+        import signal
+        count = stepper.state.position.shape[0]
+        changed = original(self, stepper)
+        if stepper.counters.steps >= 300 and stepper.state.position.shape[0] > count:
+            os.kill(os.getpid(), signal.SIGINT)
+        return changed
+
+    m.setattr(Inflow, "apply", apply_and_signal)
+
+
+@pytest.fixture(scope="module")
+def whole_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole")
+    summary = run_case(flume_case(0.06), out, progress=False, figures=False)
+    assert summary["status"] == "completed"
+    return out, summary
+
+
+@pytest.mark.parametrize("interrupt", [at_step_400, while_particles_enter])
+def test_resumed_run_is_bit_identical(tmp_path, monkeypatch, whole_run, interrupt):
+    whole_dir, whole = whole_run
     with monkeypatch.context() as m:
-        interrupt_at(m, 400)
+        interrupt(m)
         cut = run_case(flume_case(0.06), tmp_path / "cut", progress=False, figures=False)
-    assert cut["status"] == "interrupted" and cut["steps"] == 400
-    assert newest_checkpoint(tmp_path / "cut").name == "checkpoint_0000000400.npz"
+    assert cut["status"] == "interrupted" and 300 < cut["steps"] < whole["steps"]
+    stopped = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
+    assert int(stopped["stepper.counters"][0]) == cut["steps"]
 
     resumed = run_case(flume_case(0.06), tmp_path / "cut", progress=False, figures=False,
                        resume=True)
     assert resumed["status"] == "completed" and resumed["steps"] == whole["steps"]
-    a = read_checkpoint(newest_checkpoint(tmp_path / "whole"))
+    # The wall time and the speed are those of the whole run, both segments.
+    assert float(stopped["run.wall_time_s"]) == cut["wall_time_s"] > 0
+    assert resumed["wall_time_s"] > cut["wall_time_s"]
+    a = read_checkpoint(newest_checkpoint(whole_dir))
     b = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
     for name in FIELDS:
         assert np.array_equal(a[name], b[name]), name
     # The outputs continue where they stopped: one row per time, in order.
     t = np.loadtxt(tmp_path / "cut" / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
     assert np.all(np.diff(t) > 0)
-    t_whole = np.loadtxt(tmp_path / "whole" / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
+    t_whole = np.loadtxt(whole_dir / "timeseries.csv", delimiter=",", skiprows=1, usecols=0)
     assert np.array_equal(t, t_whole)
 
 

@@ -58,7 +58,9 @@ def test_timeseries_and_figures(short_run):
     assert (out / "side_view.png").stat().st_size > 1000
 
 
-def test_interrupted_run_keeps_its_results(tmp_path, monkeypatch):
+def test_run_stopped_inside_a_step_keeps_its_results(tmp_path, monkeypatch):
+    # A KeyboardInterrupt that is not deferred to the end of a step (a second Ctrl-C): what
+    # was written stays, and nothing is written from the half-advanced state.
     from debrismps.solver import stepper as stepper_module
     original = stepper_module.ExplicitMPS.step
     calls = {"n": 0}
@@ -75,4 +77,8 @@ def test_interrupted_run_keeps_its_results(tmp_path, monkeypatch):
     assert summary["status"] == "interrupted"
     on_disk = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert on_disk["status"] == "interrupted" and on_disk["steps"] == 149
-    assert len(list((tmp_path / "out" / "snapshots").glob("*.vtu"))) >= 2
+    assert "inside a step" in on_disk["message"]
+    assert len(list((tmp_path / "out" / "snapshots").glob("*.vtu"))) >= 1
+    rows = (tmp_path / "out" / "timeseries.csv").read_text().splitlines()
+    assert len(rows) > 5  # the header and a row each 0.002 s up to t ≈ 0.014 s
+    assert not (tmp_path / "out" / "checkpoints" / "checkpoint_0000000149.npz").exists()

@@ -7,9 +7,10 @@ import oracle
 import pytest
 
 from debrismps.kinds import Kind
-from debrismps.rheology.tsubaki import (add_tsubaki_acceleration, concentration_factor,
-                                        stress_coefficient, stress_from_shear,
-                                        tensor_coefficients)
+from debrismps.rheology.tsubaki import (add_tsubaki_acceleration, capped_shear_rate,
+                                        concentration_factor, law_coefficients,
+                                        stress_coefficient, stress_components,
+                                        tensor_coefficients, viscosity_of)
 
 MU = 0.75
 
@@ -31,66 +32,83 @@ def test_presets(preset, expected):
     assert tensor_coefficients("custom", MU, (0.3, -0.2, -0.1)) == (0.3, -0.2, -0.1)
 
 
+def stress_tensor(rate, coefficients):
+    """tau of every particle as a 3x3 array, from the law written out (the oracle's input)."""
+    c_xx, c_xz, c_zz, _, _ = coefficients
+    tensor = np.zeros((len(rate), 3, 3))
+    tensor[:, 0, 0] = c_xx * rate**2
+    tensor[:, 2, 2] = c_zz * rate**2
+    tensor[:, 0, 2] = tensor[:, 2, 0] = c_xz * np.abs(rate) * rate
+    return tensor
+
+
 @pytest.mark.parametrize("preset", ["coulomb", "collision-angle", "shear-only"])
 @pytest.mark.parametrize("gamma", [-12.5, 3.0, 40.0])
 @pytest.mark.parametrize("shear", [True, False])
 def test_stress_for_prescribed_shear(preset, gamma, shear):
-    # tau_xz = K0 A_xz |g| g keeps the sign of the shear; the normal stresses are K0 A g^2.
+    # tau_xz = K0 A_xz |g| g keeps the sign of the shear; the normal stresses are K0 A g^2;
+    # nu = K0 |A_xz| |g| / rho + nu_w where the shear acts through the Laplacian.
     k0 = stress_coefficient(1.15, 7.5, 2650, 0.005, 0.4, 0.55)
     a_xz, a_xx, a_zz = tensor_coefficients(preset, MU)
-    kind = np.array([Kind.FLUID, Kind.WALL_NOSLIP, Kind.WALL_SLIP], dtype=np.int8)
-    rate = np.array([gamma, -gamma, gamma])
-    stress = np.zeros((3, 3, 3))
-    nu = np.zeros(3)
-    targets = np.array([0, 1])
-    capped, largest = stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, np.inf, shear, 1660.0,
-                                        1e-6, targets, stress, nu)
-    assert capped == 0 and largest == pytest.approx(abs(gamma))
-    for i, g in ((0, gamma), (1, -gamma)):
-        assert stress[i, 0, 0] == pytest.approx(k0 * a_xx * g * g)
-        assert stress[i, 2, 2] == pytest.approx(k0 * a_zz * g * g)
-        expected_xz = k0 * a_xz * abs(g) * g if shear else 0.0
-        assert stress[i, 0, 2] == pytest.approx(expected_xz) and stress[i, 2, 0] == stress[i, 0, 2]
-        assert np.all(stress[i, 1, :] == 0) and np.all(stress[i, :, 1] == 0)
-        assert nu[i] == pytest.approx(k0 * abs(a_xz) * abs(g) / 1660.0 + 1e-6)
-    assert np.all(stress[2] == 0)  # slip walls carry no stress of their own
+    coefficients = law_coefficients(k0, a_xz, a_xx, a_zz, 1660.0, 1e-6, shear)
+    t_xx, t_xz, t_zz = stress_components(gamma, coefficients)
+    assert t_xx == pytest.approx(k0 * a_xx * gamma**2)
+    assert t_zz == pytest.approx(k0 * a_zz * gamma**2)
+    assert t_xz == pytest.approx(k0 * a_xz * abs(gamma) * gamma if shear else 0.0)
+    expected_nu = 1e-6 if shear else k0 * abs(a_xz) * abs(gamma) / 1660.0 + 1e-6
+    assert viscosity_of(gamma, coefficients) == pytest.approx(expected_nu)
+    assert stress_components(0.0, coefficients) == (0.0, 0.0, 0.0)  # unstressed particles
 
 
-def test_shear_rate_cap_is_counted():
-    stress = np.zeros((2, 3, 3))
-    nu = np.zeros(2)
-    kind = np.zeros(2, dtype=np.int8)
-    capped, largest = stress_from_shear(np.array([50.0, -5.0]), kind, 1.0, 1.0, -1.0, -1.0,
-                                        20.0, True, 1.0, 0.0, np.array([0, 1]), stress, nu)
-    assert capped == 1 and largest == 20.0
-    assert stress[0, 0, 2] == pytest.approx(400.0)
-    assert stress[1, 0, 2] == pytest.approx(-25.0)
+@pytest.mark.parametrize("cap", [np.inf, 5.0])
+def test_capped_shear_rate_against_oracle(disordered, cap):
+    # du_x/dz of a random velocity field next to walls, as the oracle's velocity gradient
+    # gives it, limited to +-cap with every use counted; particles not targeted keep 0.
+    from test_operators import kinds_and_normals
+    position, domain, kernel, nl = disordered
+    kind, normal = kinds_and_normals(position)
+    velocity = np.random.default_rng(12).normal(size=position.shape)
+    velocity[kind == Kind.WALL_NOSLIP] = 0.0
+    targets = np.flatnonzero(kind != Kind.WALL_SLIP)
+    rate = np.zeros(len(position))
+    capped, largest = capped_shear_rate(position, velocity, kind, normal, nl.start,
+                                        nl.neighbours, kernel.re, kernel.n0, domain.period,
+                                        cap, targets, rate)
+    exact = oracle.velocity_gradient(position, velocity, kind, normal, domain.period, kernel.re,
+                                     kernel.n0)[:, 0, 2]
+    expected = np.clip(exact, -cap, cap)
+    assert np.abs(rate[targets] - expected[targets]).max() < 1e-10 * np.abs(exact).max()
+    assert np.all(rate[kind == Kind.WALL_SLIP] == 0.0)
+    assert capped == np.count_nonzero(np.abs(exact[targets]) > cap)
+    assert largest == pytest.approx(np.abs(expected[kind == Kind.FLUID]).max(), rel=1e-10)
+    if cap < np.inf:
+        assert capped > 0  # the cap was exercised
 
 
+@pytest.mark.parametrize("shear", [True, False], ids=["tensor", "viscosity"])
 @pytest.mark.parametrize("sign", [-1.0, 1.0], ids=["difference", "sum"])
-def test_acceleration_against_oracle(disordered, sign):
+def test_acceleration_against_oracle(disordered, sign, shear):
     from test_operators import kinds_and_normals
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position)
     normal[kind == Kind.WALL_SLIP] = [0.0, 0.6, 0.8]
     rng = np.random.default_rng(11)
     n = len(position)
-    stress = rng.normal(size=(n, 3, 3))
-    stress[:, 1, :] = 0.0
-    stress[:, :, 1] = 0.0
-    stress[:, 0, 2] = stress[:, 2, 0]
-    stress[kind == Kind.WALL_SLIP] = 0.0
+    rate = rng.normal(scale=20.0, size=n)
+    rate[kind == Kind.WALL_SLIP] = 0.0
+    coefficients = law_coefficients(0.6673, 0.6, -0.8, -0.8, 1660.0, 1e-6, shear)
     velocity = rng.normal(size=(n, 3))
     velocity[kind != Kind.FLUID] = 0.0
-    viscosity = rng.uniform(1e-4, 1e-2, n)
     fluid = np.flatnonzero(kind == Kind.FLUID)
     out = np.zeros((n, 3))
     add_tsubaki_acceleration(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
-                             kernel.n0, kernel.lam, domain.period, stress, sign, 1 / 1660.0,
-                             viscosity, fluid, out)
+                             kernel.n0, kernel.lam, domain.period, rate, coefficients, sign,
+                             1 / 1660.0, fluid, out)
     form = "difference" if sign < 0 else "sum"
-    expected = (oracle.tensor_divergence(position, stress, kind, normal, domain.period, kernel.re,
-                                         kernel.n0, form) / 1660.0
+    viscosity = np.array([viscosity_of(g, coefficients) for g in rate])
+    expected = (oracle.tensor_divergence(position, stress_tensor(rate, coefficients), kind,
+                                         normal, domain.period, kernel.re, kernel.n0, form)
+                / 1660.0
                 + oracle.variable_viscous_acceleration(position, velocity, kind, normal,
                                                        domain.period, kernel.re, kernel.n0,
                                                        kernel.lam, viscosity))

@@ -22,6 +22,7 @@ class ProgressDisplay:
         self.console = Console(stderr=True)
         self.plain_every_s = plain_every_s
         self._started = time.perf_counter()
+        self._origin = None  # (sim_time, steps) at the first update: a resumed run starts late
         self._last = 0.0
         self._progress = None
         if enabled and self.console.is_terminal:
@@ -32,15 +33,25 @@ class ProgressDisplay:
             self._progress.start()
 
     def line(self, sim_time: float, steps: int, counts: dict) -> str:
+        self._mark_origin(sim_time, steps)
         elapsed = time.perf_counter() - self._started
-        rate = steps / elapsed if elapsed > 0 else 0.0
-        remaining = (self.stop_time - sim_time) * elapsed / sim_time if sim_time > 0 else float("nan")
+        done_time, done_steps = sim_time - self._origin[0], steps - self._origin[1]
+        rate = done_steps / elapsed if elapsed > 0 else 0.0
+        remaining = ((self.stop_time - sim_time) * elapsed / done_time if done_time > 0
+                     else float("nan"))
         eta = f"{remaining:6.0f} s" if remaining == remaining else "   ?"
         particles = " ".join(f"{k}={v}" for k, v in counts.items() if v)
         return (f"t={sim_time:.4f}/{self.stop_time:g} s  {steps} steps  {rate:.1f} steps/s  "
                 f"ETA {eta}  {particles}")
 
+    def _mark_origin(self, sim_time: float, steps: int) -> None:
+        """Rates and the ETA count from the first update, not from t = 0."""
+        if self._origin is None:
+            self._origin = (sim_time, steps)
+            self._started = time.perf_counter()
+
     def update(self, sim_time: float, steps: int, counts_fn, force: bool = False) -> None:
+        self._mark_origin(sim_time, steps)
         if not self.enabled:
             return
         now = time.perf_counter()

@@ -208,6 +208,7 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
     """
     stepper = build_stepper(case)
     resumed_at = None
+    wall_before = 0.0
     if resume:
         found = newest_checkpoint(out) if Path(out).is_dir() else None
         if found is None:
@@ -219,13 +220,15 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
         check_resumable(case, data, Path(out))
         stepper.restore(data)
         resumed_at = stepper.time
+        wall_before = float(data.get("run.wall_time_s", 0.0))
         out = Path(out)
     else:
         out = prepare_output(out, force)
     write_json(out / "case.json", case.model_dump(mode="json"))
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
-                     max_particles=2 * estimate_particles(case), progress=display)
+                     max_particles=2 * estimate_particles(case), progress=display,
+                     wall_time_before_s=wall_before)
 
     if case.output.snapshots:
         snapshots = SnapshotWriter(out, case.output.interval, resume_after=resumed_at)
@@ -243,12 +246,12 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
     identity = case_json(case)
     keep = case.output.checkpoints_kept
     sim.every(case.output.checkpoint_interval or 10 * case.output.interval,
-              lambda s: write_checkpoint(out, s.stepper, identity, keep))
+              lambda s: write_checkpoint(out, s.stepper, identity, keep, s.elapsed_wall_s()))
     summary: dict = {}
 
     def finish(s: Simulation, outcome: Outcome) -> None:
-        if outcome.status == "interrupted":
-            write_checkpoint(out, s.stepper, identity, keep)
+        if outcome.status == "interrupted" and outcome.whole_step:
+            write_checkpoint(out, s.stepper, identity, keep, s.elapsed_wall_s())
         series.close()
         for writer in writers:
             writer.close()

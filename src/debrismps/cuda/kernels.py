@@ -19,7 +19,7 @@ from ..kinds import FLUID
 from ..neighbors import displacement2_at
 from ..operators.laplacian import viscous_acceleration_at
 from ..operators.shear_rate import shear_rate_at
-from ..rheology.tsubaki import is_stressed_at, stress_at, tsubaki_acceleration_at
+from ..rheology.tsubaki import capped_shear_rate_at, is_stressed_at, tsubaki_acceleration_at
 from ..solver.passes import (
     collide_and_compress_at,
     correct_at,
@@ -44,7 +44,7 @@ _fluid_speed2_at = shared(fluid_speed2_at)
 _displacement2_at = shared(displacement2_at)
 _viscous_acceleration_at = shared(viscous_acceleration_at)
 _shear_rate_at = shared(shear_rate_at)
-_stress_at = shared(stress_at)
+_capped_shear_rate_at = shared(capped_shear_rate_at)
 _is_stressed_at = shared(is_stressed_at)
 _tsubaki_acceleration_at = shared(tsubaki_acceleration_at)
 
@@ -98,15 +98,11 @@ def stressed_flags(kind, start, neighbours, stressed):
 
 
 @cuda.jit
-def tsubaki_stress(position, velocity, kind, normal, start, neighbours, re, period, rate_scale,
-                   stressed, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
-                   background, tensor_viscosity, unstressed_viscosity, rate, stress, viscosity,
-                   summary):
-    """Shear rate, stress and viscosity of the stressed particles (the CPU's ``shear_rate``
-    and ``stress_from_shear``, fused: a particle's stress needs only its own shear rate).
-    ``tensor_viscosity`` >= 0 replaces the viscosity (the ``tensor`` form, where tau_xz is in
-    the stress and the Laplacian carries the background viscosity only). The other particles
-    get no stress and ``unstressed_viscosity``; the other stress components stay 0."""
+def tsubaki_shear_rate(position, velocity, kind, normal, start, neighbours, re, period,
+                       rate_scale, stressed, gamma_dot_max, rate, summary):
+    """Capped shear rate of the stressed particles (the CPU's ``capped_shear_rate``); the
+    others get rate 0, as the CPU's fresh array after a rebuild: no stress, background
+    viscosity."""
     rates = cuda.shared.array(THREADS, float64)
     caps = cuda.shared.array(THREADS, float64)
     i = cuda.grid(1)
@@ -114,20 +110,12 @@ def tsubaki_stress(position, velocity, kind, normal, start, neighbours, re, peri
     capped = 0.0
     if i < position.shape[0]:
         if stressed[i]:
-            rate[i] = _shear_rate_at(position, velocity, kind, normal, start, neighbours, re,
-                                     period, rate_scale, i)
-            used, fluid_rate = _stress_at(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max,
-                                          include_shear, density, background, stress,
-                                          viscosity, i)
+            used, fluid_rate = _capped_shear_rate_at(position, velocity, kind, normal, start,
+                                                     neighbours, re, period, rate_scale,
+                                                     gamma_dot_max, rate, i)
             capped = float(used)
-            if tensor_viscosity >= 0.0:
-                viscosity[i] = tensor_viscosity
-        else:  # as the CPU's fresh arrays after a rebuild: no stress, background viscosity
-            stress[i, 0, 0] = 0.0
-            stress[i, 2, 2] = 0.0
-            stress[i, 0, 2] = 0.0
-            stress[i, 2, 0] = 0.0
-            viscosity[i] = unstressed_viscosity
+        else:
+            rate[i] = 0.0
     top, total = _block_max_and_sum(rates, caps, fluid_rate, capped)
     if cuda.threadIdx.x == 0:
         cuda.atomic.max(summary, MAX_SHEAR_RATE, top)
@@ -137,15 +125,15 @@ def tsubaki_stress(position, velocity, kind, normal, start, neighbours, re, peri
 
 @cuda.jit
 def tsubaki_acceleration(position, velocity, kind, normal, start, neighbours, re, period,
-                         stress, form_sign, viscosity, divergence_scale, laplacian_scale,
+                         rate, coefficients, form_sign, divergence_scale, laplacian_scale,
                          acceleration):
     i = cuda.grid(1)
     if i < position.shape[0]:
         ax, ay, az = 0.0, 0.0, 0.0
         if kind[i] == FLUID:
             ax, ay, az = _tsubaki_acceleration_at(position, velocity, kind, normal, start,
-                                                  neighbours, re, period, stress, form_sign,
-                                                  viscosity, divergence_scale,
+                                                  neighbours, re, period, rate, coefficients,
+                                                  form_sign, divergence_scale,
                                                   laplacian_scale, i)
         acceleration[i, 0] = ax
         acceleration[i, 1] = ay

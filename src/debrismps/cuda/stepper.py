@@ -65,15 +65,13 @@ class _DeviceTsubaki:
         self.rate_scale = DIMENSIONS / kernel.n0
         self.divergence_scale = (1.0 / p.density) * DIMENSIONS / kernel.n0
         self.laplacian_scale = 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)
-        self.tensor = p.shear == "tensor"
+        self.coefficients = law.coefficients
         self._size = -1
 
     def reset(self, particles: DeviceParticles, nl: DeviceNeighbourList) -> None:
         n = particles.size
         if n != self._size:
             self.rate = cuda.device_array(n)
-            self.stress = cuda.to_device(np.zeros((n, 3, 3)))
-            self.viscosity = cuda.device_array(n)
             self.stressed = cuda.device_array(n, np.uint8)
             self._size = n
         kernels.stressed_flags[blocks(n), THREADS](particles.kind, nl.start, nl.neighbours,
@@ -81,17 +79,13 @@ class _DeviceTsubaki:
 
     def add_acceleration(self, particles, nl, re, period, summary) -> None:
         p, law, n = particles, self.p, particles.size
-        kernels.tsubaki_stress[blocks(n), THREADS](
+        kernels.tsubaki_shear_rate[blocks(n), THREADS](
             p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
-            self.rate_scale, self.stressed, law.k0, law.a_xz, law.a_xx, law.a_zz,
-            law.gamma_dot_max, self.tensor, law.density,
-            0.0 if self.tensor else law.background_viscosity,
-            law.background_viscosity if self.tensor else -1.0, law.background_viscosity,
-            self.rate, self.stress, self.viscosity, summary)
+            self.rate_scale, self.stressed, law.gamma_dot_max, self.rate, summary)
         kernels.tsubaki_acceleration[blocks(n), THREADS](
             p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
-            self.stress, -1.0 if law.form == 0 else 1.0, self.viscosity, self.divergence_scale,
-            self.laplacian_scale, p.acceleration)
+            self.rate, self.coefficients, -1.0 if law.form == 0 else 1.0,
+            self.divergence_scale, self.laplacian_scale, p.acceleration)
 
     def after_step(self, summary: np.ndarray) -> None:
         self.law.capped_total += int(summary[kernels.CAPPED])

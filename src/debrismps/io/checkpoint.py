@@ -24,10 +24,14 @@ def checkpoint_dir(out: Path) -> Path:
     return Path(out) / "checkpoints"
 
 
-def write_checkpoint(out: Path, stepper, case_json: str, keep: int = 3) -> Path:
+def write_checkpoint(out: Path, stepper, case_json: str, keep: int = 3,
+                     wall_time_s: float = 0.0) -> Path:
+    """Write the stepper's state; ``wall_time_s`` (the run's so far) lets a resumed run
+    report the wall time of the whole run."""
     directory = checkpoint_dir(out)
     directory.mkdir(parents=True, exist_ok=True)
-    data = {"version": np.array(VERSION), "case": np.array(case_json)}
+    data = {"version": np.array(VERSION), "case": np.array(case_json),
+            "run.wall_time_s": np.array(float(wall_time_s))}
     data.update(stepper.checkpoint_state())
     path = directory / f"checkpoint_{stepper.counters.steps:010d}.npz"
     handle, temporary = tempfile.mkstemp(dir=directory, prefix=".checkpoint-", suffix=".npz")

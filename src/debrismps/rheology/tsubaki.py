@@ -31,8 +31,8 @@ from numba import njit, prange
 from ..kinds import FLUID, WALL_NOSLIP, WALL_SLIP
 from ..operators.kernel import DIMENSIONS
 from ..operators.pair import weighted_pair
-from ..operators.shear_rate import shear_rate
-from ..operators.wall_rules import neighbour_stress, neighbour_velocity
+from ..operators.shear_rate import shear_rate_at
+from ..operators.wall_rules import neighbour_velocity
 from ..state import ParticleState
 from .base import Neighbourhood, Rheology
 
@@ -69,11 +69,31 @@ def stress_coefficient(beta: float, k_m: float, sigma: float, d_m: float, c: flo
     return math.pi / 6.0 * beta**2 * k_m * sigma * d_m**2 * concentration_factor(c, c_star)
 
 
+def law_coefficients(k0: float, a_xz: float, a_xx: float, a_zz: float, density: float,
+                     background: float, include_shear: bool) -> tuple:
+    """(c_xx, c_xz, c_zz, c_nu, nu_w): tau_xx = c_xx g^2, tau_xz = c_xz |g| g, tau_zz = c_zz g^2
+    and nu = c_nu |g| + nu_w for a shear rate g.
+
+    Without ``include_shear`` (the ``viscosity`` form) tau_xz acts through nu in the compact
+    Laplacian: c_xz = 0 and c_nu = K0 |A_xz| / rho. With it (the ``tensor`` form) tau_xz is in
+    the stress and nu is the background viscosity alone.
+    """
+    if include_shear:
+        return (k0 * a_xx, k0 * a_xz, k0 * a_zz, 0.0, background)
+    return (k0 * a_xx, 0.0, k0 * a_zz, k0 * abs(a_xz) / density, background)
+
+
 @njit(inline="always", fastmath=True, cache=True)
-def tsubaki_stress(gamma_dot, k0, a_xz, a_xx, a_zz):
-    """(tau_xz, tau_xx, tau_zz) for a signed shear rate gamma_dot = du_x/dz."""
-    g2 = gamma_dot * gamma_dot
-    return k0 * a_xz * abs(gamma_dot) * gamma_dot, k0 * a_xx * g2, k0 * a_zz * g2
+def stress_components(g, coefficients):
+    """(tau_xx, tau_xz, tau_zz) at shear rate g (``law_coefficients``); tau_zx = tau_xz, every
+    y component 0."""
+    g2 = g * g
+    return coefficients[0] * g2, coefficients[1] * abs(g) * g, coefficients[2] * g2
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def viscosity_of(g, coefficients):
+    return coefficients[3] * abs(g) + coefficients[4]
 
 
 @njit(inline="always", cache=True)
@@ -100,80 +120,67 @@ def stressed_particles(kind, start, neighbours):
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def stress_at(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
-              background, stress, viscosity, i):
-    """Write particle i's stress and kinematic viscosity nu = K0 |A_xz| |g| / rho + nu_w from
-    its shear rate; returns (1 if the cap was used else 0, |g| if i is fluid else 0)."""
-    g = rate[i]
+def capped_shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
+                         rate_scale, gamma_dot_max, rate, i):
+    """Write particle i's shear rate du_x/dz, limited to +-gamma_dot_max, into ``rate``;
+    returns (1 if the cap was used else 0, |g| if i is fluid else 0)."""
+    g = shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
+                      rate_scale, i)
     capped = 0
     if abs(g) > gamma_dot_max:
         g = gamma_dot_max if g > 0 else -gamma_dot_max
         capped = 1
-    t_xz, t_xx, t_zz = tsubaki_stress(g, k0, a_xz, a_xx, a_zz)
-    stress[i, 0, 0] = t_xx
-    stress[i, 2, 2] = t_zz
-    if include_shear:
-        stress[i, 0, 2] = t_xz
-        stress[i, 2, 0] = t_xz
-    viscosity[i] = k0 * abs(a_xz) * abs(g) / density + background
+    rate[i] = g
     return capped, (abs(g) if kind[i] == FLUID else 0.0)
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def stress_from_shear(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max, include_shear, density,
-                      background, targets, stress, viscosity):
-    """Stress and kinematic viscosity (``stress_at``) of the particles ``targets`` from their
-    shear rate; returns (cap uses, largest |g| of a fluid particle).
-
-    Without ``include_shear`` tau_xz is left out of ``stress``: it then acts through
-    ``viscosity`` in the compact Laplacian.
-    """
+def capped_shear_rate(position, velocity, kind, normal, start, neighbours, re, n0, period,
+                      gamma_dot_max, targets, rate):
+    """``capped_shear_rate_at`` for the particles ``targets``; returns (cap uses, largest |g|
+    of a fluid particle). The other particles keep rate 0: no stress, background viscosity."""
+    scale = DIMENSIONS / n0
     n = targets.shape[0]
     capped = np.zeros(n, dtype=np.int64)
     fluid_rate = np.zeros(n)
     for t in prange(n):
-        capped[t], fluid_rate[t] = stress_at(rate, kind, k0, a_xz, a_xx, a_zz, gamma_dot_max,
-                                             include_shear, density, background, stress,
-                                             viscosity, targets[t])
+        capped[t], fluid_rate[t] = capped_shear_rate_at(
+            position, velocity, kind, normal, start, neighbours, re, period, scale,
+            gamma_dot_max, rate, targets[t])
     return capped.sum(), (fluid_rate.max() if n > 0 else 0.0)
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def stress_pair(stress, kind, normal, i, j, dx, dy, dz, sign, own_xx, own_xz, own_zz):
-    """(tau_ij . r_ij) for one pair; tau_ij = tau_j + sign tau_i, with y components zero
-    except where a slip wall mirrors the stress. ``own_*`` are tau_i's components."""
-    if kind[j] == WALL_SLIP:
-        out0 = 0.0
-        out1 = 0.0
-        out2 = 0.0
-        for b in range(3):
-            d = dx if b == 0 else (dy if b == 1 else dz)
-            out0 += (neighbour_stress(stress, kind, normal, i, j, 0, b) + sign * stress[i, 0, b]) * d
-            out1 += (neighbour_stress(stress, kind, normal, i, j, 1, b) + sign * stress[i, 1, b]) * d
-            out2 += (neighbour_stress(stress, kind, normal, i, j, 2, b) + sign * stress[i, 2, b]) * d
-        return out0, out1, out2
-    t_xx = stress[j, 0, 0] + sign * own_xx
-    t_xz = stress[j, 0, 2] + sign * own_xz
-    t_zz = stress[j, 2, 2] + sign * own_zz
-    return t_xx * dx + t_xz * dz, 0.0, t_xz * dx + t_zz * dz
+def mirrored_stress_dot(t_xx, t_xz, t_zz, n0, n1, n2, dx, dy, dz):
+    """(R tau R) . d with R = I - 2 n n, for tau = [[t_xx, 0, t_xz], [0, 0, 0], [t_xz, 0, t_zz]]:
+    the stress a free-slip wall particle with normal n contributes (``wall_rules``)."""
+    # (R tau R) d = tau d - 2 n (tau n . d) - 2 (tau n)(n . d) + 4 n (n . d)(n . tau n)
+    tn0 = t_xx * n0 + t_xz * n2
+    tn2 = t_xz * n0 + t_zz * n2
+    tn_d = tn0 * dx + tn2 * dz
+    n_d = n0 * dx + n1 * dy + n2 * dz
+    n_tn = n0 * tn0 + n2 * tn2
+    return (t_xx * dx + t_xz * dz - 2.0 * n0 * tn_d - 2.0 * tn0 * n_d + 4.0 * n0 * n_d * n_tn,
+            -2.0 * n1 * tn_d + 4.0 * n1 * n_d * n_tn,
+            t_xz * dx + t_zz * dz - 2.0 * n2 * tn_d - 2.0 * tn2 * n_d + 4.0 * n2 * n_d * n_tn)
 
 
 @njit(inline="always", fastmath=True, cache=True)
 def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                            stress, form_sign, viscosity, divergence_scale, laplacian_scale, i):
+                            rate, coefficients, form_sign, divergence_scale, laplacian_scale, i):
     """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i, in one
-    neighbour loop: the MPS tensor divergence and the compact variable-viscosity Laplacian
-    (nu_ij: mean of two fluid particles, the fluid particle's own against a wall)."""
+    neighbour loop: the MPS tensor divergence with tau_ij = tau_j + form_sign tau_i, and the
+    compact variable-viscosity Laplacian (nu_ij: mean of two fluid particles, the fluid
+    particle's own against a wall). Stress and viscosity follow from each particle's shear
+    rate (``stress_components``): one number read per neighbour."""
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
     v0 = 0.0
     v1 = 0.0
     v2 = 0.0
-    own_xx = stress[i, 0, 0]
-    own_xz = stress[i, 0, 2]
-    own_zz = stress[i, 2, 2]
-    own_nu = viscosity[i]
+    own_xx, own_xz, own_zz = stress_components(rate[i], coefficients)
+    own_nu = viscosity_of(rate[i], coefficients)
     u0 = velocity[i, 0]
     u1 = velocity[i, 1]
     u2 = velocity[i, 2]
@@ -182,13 +189,23 @@ def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
         dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
         if r2 == 0.0:  # coincident: no direction (never in a sane run)
             continue
-        c0, c1, c2 = stress_pair(stress, kind, normal, i, j, dx, dy, dz, form_sign,
-                                 own_xx, own_xz, own_zz)
+        own0 = own_xx * dx + own_xz * dz
+        own2 = own_xz * dx + own_zz * dz
+        if kind[j] == WALL_SLIP:
+            c0, c1, c2 = mirrored_stress_dot(own_xx, own_xz, own_zz, normal[j, 0],
+                                             normal[j, 1], normal[j, 2], dx, dy, dz)
+            nu = own_nu
+        else:
+            t_xx, t_xz, t_zz = stress_components(rate[j], coefficients)
+            c0 = t_xx * dx + t_xz * dz
+            c1 = 0.0
+            c2 = t_xz * dx + t_zz * dz
+            nu = 0.5 * (own_nu + viscosity_of(rate[j], coefficients)) if kind[j] == FLUID \
+                else own_nu
         f = w / r2
-        s0 += f * c0
+        s0 += f * (c0 + form_sign * own0)
         s1 += f * c1
-        s2 += f * c2
-        nu = 0.5 * (own_nu + viscosity[j]) if kind[j] == FLUID else own_nu
+        s2 += f * (c2 + form_sign * own2)
         ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
         v0 += nu * (ux - u0) * w
         v1 += nu * (uy - u1) * w
@@ -200,7 +217,8 @@ def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
 
 @njit(parallel=True, fastmath=True, cache=True)
 def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours, re, n0, lam,
-                             period, stress, form_sign, inverse_density, viscosity, targets, out):
+                             period, rate, coefficients, form_sign, inverse_density, targets,
+                             out):
     """out_i += (1/rho) div(tau)_i + div(nu grad u)_i for the particles ``targets``
     (``tsubaki_acceleration_at``)."""
     divergence_scale = inverse_density * DIMENSIONS / n0
@@ -208,8 +226,8 @@ def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours
     for t in prange(targets.shape[0]):
         i = targets[t]
         a0, a1, a2 = tsubaki_acceleration_at(position, velocity, kind, normal, start,
-                                             neighbours, re, period, stress, form_sign,
-                                             viscosity, divergence_scale, laplacian_scale, i)
+                                             neighbours, re, period, rate, coefficients,
+                                             form_sign, divergence_scale, laplacian_scale, i)
         out[i, 0] += a0
         out[i, 1] += a1
         out[i, 2] += a2
@@ -239,13 +257,16 @@ class Tsubaki(Rheology):
         self.max_shear_rate = 0.0
         self._size = -1
 
+    @property
+    def coefficients(self) -> tuple:
+        p = self.parameters
+        return law_coefficients(p.k0, p.a_xz, p.a_xx, p.a_zz, p.density,
+                                p.background_viscosity, p.shear == "tensor")
+
     def _allocate(self, state: ParticleState, nb: Neighbourhood) -> None:
-        n = state.size
-        self._rate = np.zeros(n)
-        self._stress = np.zeros((n, 3, 3))
-        self._viscosity = np.full(n, self.parameters.background_viscosity)
+        self._rate = np.zeros(state.size)
         self._stressed = stressed_particles(state.kind, nb.start, nb.neighbours)
-        self._size = n
+        self._size = state.size
 
     def add_acceleration(self, state: ParticleState, neighbourhood: Neighbourhood,
                          acceleration: np.ndarray) -> None:
@@ -253,20 +274,14 @@ class Tsubaki(Rheology):
         nb = neighbourhood
         if nb.rebuilt or self._size != state.size:
             self._allocate(state, nb)  # the particles were reordered: start from clean arrays
-        shear_rate(state.position, state.velocity, state.kind, state.normal, nb.start,
-                   nb.neighbours, nb.re, nb.n0, nb.period, self._stressed, self._rate)
-        tensor = p.shear == "tensor"
-        capped, self.max_shear_rate = stress_from_shear(
-            self._rate, state.kind, p.k0, p.a_xz, p.a_xx, p.a_zz, p.gamma_dot_max, tensor,
-            p.density, 0.0 if tensor else p.background_viscosity, self._stressed,
-            self._stress, self._viscosity)
-        if tensor:
-            self._viscosity[:] = p.background_viscosity
+        capped, self.max_shear_rate = capped_shear_rate(
+            state.position, state.velocity, state.kind, state.normal, nb.start, nb.neighbours,
+            nb.re, nb.n0, nb.period, p.gamma_dot_max, self._stressed, self._rate)
         self.capped_total += int(capped)
         add_tsubaki_acceleration(state.position, state.velocity, state.kind, state.normal,
                                  nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                 self._stress, -1.0 if p.form == 0 else 1.0, 1.0 / p.density,
-                                 self._viscosity, nb.fluid, acceleration)
+                                 self._rate, self.coefficients, -1.0 if p.form == 0 else 1.0,
+                                 1.0 / p.density, nb.fluid, acceleration)
 
     def effective_viscosity(self, shear_rate: float) -> float:
         """nu_eff = K0 |A_xz| |du/dz| / rho, m^2/s."""

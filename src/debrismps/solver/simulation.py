@@ -3,12 +3,18 @@
 Modelled on Oceananigans' ``Simulation``: the loop advances the stepper, fires each scheduled
 action when its interval has passed, watches the state's health and always ends with a final
 round of output, whether the run completed, failed or was interrupted.
+
+Ctrl-C (SIGINT) and SIGTERM only ask the loop to stop: it stops after the step in progress, so
+the final checkpoint holds a whole step and a resumed run continues bit for bit. A second
+signal stops at once; the state may then be half a step old, and no final output is written
+from it (the last regular checkpoint stays the newest).
 """
 
 from __future__ import annotations
 
 import math
 import signal
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -24,7 +30,22 @@ class SimulationFailure(RuntimeError):
 
 
 class Interrupted(Exception):
-    """Raised from a signal handler (SIGTERM) to stop the loop like Ctrl-C does."""
+    """Raised to stop the loop at a signal (SIGINT, SIGTERM)."""
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class StopRequest:
+    """Signal handler: the first signal asks for a stop, a second one stops at once."""
+
+    def __init__(self):
+        self.requested = False
+
+    def __call__(self, signum, frame):
+        if self.requested:
+            raise Interrupted()
+        self.requested = True
 
 
 @dataclass
@@ -39,6 +60,7 @@ class Scheduled:
 class Outcome:
     status: str  # completed | failed | interrupted
     message: str = ""
+    whole_step: bool = True  # False: stopped inside a step; the state is not fit to write
 
 
 @dataclass
@@ -50,7 +72,9 @@ class Simulation:
     progress: ProgressDisplay | None = None
     scheduled: list[Scheduled] = field(default_factory=list)
     finalizers: list[Callable[["Simulation", Outcome], None]] = field(default_factory=list)
-    wall_time_s: float = 0.0
+    wall_time_s: float = 0.0  # of the whole run, earlier segments of a resumed run included
+    wall_time_before_s: float = 0.0  # spent by the segments before a resume
+    _started: float | None = None
 
     @property
     def time(self) -> float:
@@ -124,44 +148,57 @@ class Simulation:
             f"{int(bad.sum())} particle(s), ids {ids}; reduce the time step (numerics.courant_*) "
             f"or check the case")
 
-    def run(self) -> Outcome:
-        import time as clock
+    def elapsed_wall_s(self) -> float:
+        """Wall time of the run so far, earlier segments of a resumed run included."""
+        if self._started is None:
+            return self.wall_time_s
+        return self.wall_time_before_s + time.perf_counter() - self._started
 
-        started = clock.perf_counter()
+    def run(self) -> Outcome:
+        self._started = time.perf_counter()
         outcome = Outcome("completed", "reached the stop time")
         self._escaped_before = self.stepper.counters.removed_outside
-        previous = signal.getsignal(signal.SIGTERM)
+        stop = StopRequest()
+        previous = {}
         try:
-            signal.signal(signal.SIGTERM, _raise_interrupted)
-        except ValueError:  # not in the main thread
-            previous = None
+            for number in STOP_SIGNALS:
+                previous[number] = signal.signal(number, stop)
+        except ValueError:  # not in the main thread: signals go to the main thread's handlers
+            previous = {}
+        between_steps = True
         try:
             self._fire()
-            while self.time < self.stop_time * (1 - 1e-12):
+            while self.time < self.stop_time * (1 - 1e-12) and not stop.requested:
                 dt = min(self.stepper.next_dt(), self.stop_time - self.time)
+                between_steps = False
                 self.stepper.step(dt)
+                between_steps = True
                 self._check_health()
                 self._fire()
                 if self.progress is not None:
                     self.progress.update(self.time, self.stepper.counters.steps, self.state.counts)
+            if stop.requested:
+                raise Interrupted()
         except (KeyboardInterrupt, Interrupted):
-            outcome = Outcome("interrupted", f"interrupted at t = {self.time:.6g} s")
+            outcome = Outcome("interrupted", f"interrupted at t = {self.time:.6g} s",
+                              whole_step=between_steps)
+            if not between_steps:
+                outcome.message += (" inside a step; the newest checkpoint is the last regular "
+                                    "one")
         except SimulationFailure as failure:
             outcome = Outcome("failed", str(failure))
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGTERM, previous)
-            self.wall_time_s = clock.perf_counter() - started
+            for number, handler in previous.items():
+                signal.signal(number, handler)
+            self.wall_time_s = self.elapsed_wall_s()
+            self._started = None
             if self.progress is not None:
                 self.progress.update(self.time, self.stepper.counters.steps, self.state.counts,
                                      force=True)
                 self.progress.close()
-        if outcome.status != "failed":
+        if outcome.status != "failed" and outcome.whole_step:
             self._fire(final=True)
         for action in self.finalizers:
             action(self, outcome)
         return outcome
 
-
-def _raise_interrupted(signum, frame):
-    raise Interrupted()

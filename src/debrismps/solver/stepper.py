@@ -212,8 +212,15 @@ class ExplicitMPS:
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order: the same list, so the run continues bit for bit.
         kind = self.state.kind
-        self.neighbour_list.build(np.ascontiguousarray(data["stepper.list_reference"]),
-                                  moving=(kind == Kind.FLUID) | (kind == Kind.INLET))
+        moving = (kind == Kind.FLUID) | (kind == Kind.INLET)
+        reference = np.ascontiguousarray(data["stepper.list_reference"])
+        if reference.shape[0] == kind.shape[0]:
+            self.neighbour_list.build(reference, moving=moving)
+        else:
+            # Particles entered after the last build, so the next step rebuilds from the
+            # current state, as the uninterrupted run does; until then any valid list serves.
+            self.neighbour_list.build(self.state.position, moving=moving)
+            self.neighbour_list.reference = reference
         self.neighbour_list.builds = int(data["stepper.list_builds"])
         self.fluid = np.flatnonzero(kind == Kind.FLUID)
         self.listed = np.flatnonzero(self.neighbour_list.active)
