@@ -148,3 +148,42 @@ def test_a_prefilled_flume_holds_its_layer():
     walls = np.count_nonzero(~fluid)
     # The estimate that sizes the memory check counts the same fluid and about the same walls.
     assert estimate_particles(case) == pytest.approx(fluid.sum() + walls, rel=0.05)
+
+
+def test_outflow_retires_particles_without_a_rebuild(monkeypatch):
+    # The same prefilled flume twice: particles past the outflow retired and parked until the
+    # next rebuild, against the same with a rebuild at every retirement (which drops them at
+    # once). The flow must be the same to round-off, with fewer rebuilds.
+    from debrismps.boundaries.outflow import Outflow
+    from debrismps.run import build_stepper
+
+    def run(rebuild_at_outflow):
+        case = load_case(EXAMPLES / "flume_tsubaki.toml",
+                         {"particles.d0": D0, "geometry.initial_depth": 0.05})
+        stepper = build_stepper(case)
+        outflow = next(b for b in stepper.boundaries if isinstance(b, Outflow))
+        if rebuild_at_outflow:
+            plain = outflow.apply
+
+            def apply_and_rebuild(stepper):
+                before = outflow.removed
+                return plain(stepper) or outflow.removed > before
+
+            monkeypatch.setattr(outflow, "apply", apply_and_rebuild)
+        for _ in range(200):
+            stepper.step()
+        s = stepper.state
+        fluid = s.kind == Kind.FLUID
+        order = np.argsort(s.id[fluid])
+        return (outflow.removed, stepper.neighbour_list.builds, s.id[fluid][order],
+                s.position[fluid][order], s.velocity[fluid][order])
+
+    removed, builds, ids, position, velocity = run(False)
+    removed_ref, builds_ref, ids_ref, position_ref, velocity_ref = run(True)
+    assert removed == removed_ref > 20  # a layer of particles went out
+    assert np.array_equal(ids, ids_ref)
+    assert builds < builds_ref
+    # Sums in another order only: after 200 steps round-off reaches about 1e-15 m and 1e-13
+    # m/s; a retired particle still felt by the flow would move its neighbours by far more.
+    assert np.abs(position - position_ref).max() < 1e-12
+    assert np.abs(velocity - velocity_ref).max() < 1e-10

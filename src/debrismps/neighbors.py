@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit, prange
 
 from .domain import Domain
+from .kinds import REMOVED
 from .operators.pair import rint, wrap
 
 
@@ -188,12 +189,14 @@ def displacement2_at(position, reference, period, i):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def max_displacement(position, reference, period):
-    """Largest distance any particle has moved since ``reference`` was taken."""
+def max_displacement(position, reference, period, kind):
+    """Largest distance any particle has moved since ``reference`` was taken; removed
+    particles, parked far from all the others until the next rebuild, do not count."""
     n = position.shape[0]
     largest = np.zeros(n)
     for i in prange(n):
-        largest[i] = displacement2_at(position, reference, period, i)
+        largest[i] = 0.0 if kind[i] == REMOVED else displacement2_at(position, reference,
+                                                                       period, i)
     return np.sqrt(largest.max()) if n > 0 else 0.0
 
 
@@ -269,7 +272,8 @@ class NeighbourList:
         self.reference = position.copy()
         self.builds += 1
 
-    def needs_rebuild(self, position: np.ndarray, advance: float) -> bool:
+    def needs_rebuild(self, position: np.ndarray, advance: float,
+                      kind: np.ndarray | None = None) -> bool:
         """True if two particles could come within ``re`` without being listed.
 
         ``advance`` bounds how far any particle moves during the coming step; two particles
@@ -277,5 +281,7 @@ class NeighbourList:
         """
         if position.shape[0] != self.reference.shape[0]:
             return True
-        moved = max_displacement(position, self.reference, self.period)
+        if kind is None:
+            kind = np.zeros(position.shape[0], dtype=np.int8)
+        moved = max_displacement(position, self.reference, self.period, kind)
         return 2.0 * (moved + advance) >= self.skin

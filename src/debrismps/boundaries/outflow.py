@@ -19,10 +19,12 @@ class Outflow:
         self.removed = int(data["removed"])
 
     def apply(self, stepper) -> bool:
+        """Retire the fluid particles past ``x_end``; returns False: no rebuild is needed
+        (``ExplicitMPS.retire``), which at a steady outflow would otherwise come every few
+        steps."""
         state = stepper.state
-        past = (state.kind == Kind.FLUID) & (state.position[:, 0] > self.x_end)
-        count = int(np.count_nonzero(past))
-        if count:
-            state.kind[past] = Kind.REMOVED
-            self.removed += count
-        return count > 0
+        past = np.flatnonzero((state.kind == Kind.FLUID) & (state.position[:, 0] > self.x_end))
+        if past.size:
+            stepper.retire(past)
+            self.removed += int(past.size)
+        return False

@@ -13,6 +13,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
+from ..kinds import Kind
 from ..state import ParticleState
 from .files import write_atomic
 
@@ -53,17 +54,20 @@ class SnapshotWriter:
 
 
 def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
-    n = state.size
+    """The particles of the flow; removed ones, parked until the next rebuild, are left out."""
+    keep = state.kind != Kind.REMOVED
+    n = int(np.count_nonzero(keep))
     cells = [("vertex", np.arange(n, dtype=np.int64).reshape(-1, 1))]
+    velocity = state.velocity[keep]
     point_data = {
-        "velocity": state.velocity,
-        "speed": np.linalg.norm(state.velocity, axis=1),
-        "pressure": state.pressure,
-        "number_density": state.number_density,
-        "kind": state.kind.astype(np.int32),
-        "id": state.id,
+        "velocity": velocity,
+        "speed": np.linalg.norm(velocity, axis=1),
+        "pressure": state.pressure[keep],
+        "number_density": state.number_density[keep],
+        "kind": state.kind[keep].astype(np.int32),
+        "id": state.id[keep],
     }
-    return meshio.Mesh(state.position, cells, point_data=point_data)
+    return meshio.Mesh(state.position[keep], cells, point_data=point_data)
 
 
 def read_snapshot(path: Path) -> dict[str, np.ndarray]:
