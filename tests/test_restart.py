@@ -163,3 +163,34 @@ def test_fluid_escaping_over_a_wall_stops_the_run(tmp_path):
     summary = run_case(parse_case(raw), tmp_path / "spill", progress=False, figures=False)
     assert summary["status"] == "failed", summary["message"]
     assert "left the domain" in summary["message"] and "ids" in summary["message"]
+
+
+def test_resume_with_particles_retired_at_the_outflow(tmp_path, monkeypatch):
+    # A flume filled over its whole length: particles leave through the outflow from the
+    # first steps and wait, retired, for the next rebuild. Stopped while some wait, the run
+    # must resume to the same state as the uninterrupted one.
+    from debrismps.kinds import Kind
+    from debrismps.solver.stepper import ExplicitMPS
+
+    def prefilled():
+        return load_case(EXAMPLES / "flume_tsubaki.toml",
+                         {"particles.d0": 0.01, "geometry.initial_depth": 0.05,
+                          "time.end_time": 0.02, "output.interval": 0.01})
+
+    whole = run_case(prefilled(), tmp_path / "whole", progress=False, figures=False)
+
+    def retired_waiting(stepper):
+        return stepper.counters.steps >= 60 and bool(np.any(stepper.state.kind == Kind.REMOVED))
+
+    with monkeypatch.context() as m:
+        signal_when(m, ExplicitMPS, "step", retired_waiting)
+        cut = run_case(prefilled(), tmp_path / "cut", progress=False, figures=False)
+    assert cut["status"] == "interrupted"
+    stopped = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
+    assert np.any(stopped["state.kind"] == Kind.REMOVED)
+    resumed = run_case(prefilled(), tmp_path / "cut", progress=False, figures=False, resume=True)
+    assert resumed["steps"] == whole["steps"]
+    a = read_checkpoint(newest_checkpoint(tmp_path / "whole"))
+    b = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
+    for name in FIELDS + ("state.number_density",):
+        assert np.array_equal(a[name], b[name]), name

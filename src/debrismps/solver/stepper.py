@@ -234,7 +234,8 @@ class ExplicitMPS:
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order: the same list, so the run continues bit for bit.
         kind = self.state.kind
-        moving = (kind == Kind.FLUID) | (kind == Kind.INLET)
+        # Removed particles were fluid when the list was built (a rebuild drops them).
+        moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
         reference = np.ascontiguousarray(data["stepper.list_reference"])
         if reference.shape[0] == kind.shape[0]:
             self.neighbour_list.build(reference, moving=moving)
