@@ -171,10 +171,82 @@ def test_counting_sort_and_scan():
     np.testing.assert_array_equal(out.copy_to_host(), np.concatenate([[0], np.cumsum(values)]))
 
 
-def test_open_boundaries_are_refused():
+def tiny_flume(initial_depth: float):
+    """The paper's flume cut to 5 x 3 particles of 1 cm with low side walls (about 500
+    particles with the walls and the inlet conveyor)."""
     from importlib import resources
     path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
     with resources.as_file(path) as file:
-        case = load_case(file)
-    with pytest.raises(CaseError, match="does not yet support"):
-        build_cuda_stepper(case)
+        return load_case(file, {"particles.d0": 0.01, "geometry.length": 0.05,
+                                "geometry.width": 0.03, "geometry.side_wall_height": 0.025,
+                                "geometry.initial_depth": initial_depth,
+                                "inflow.discharge": 6e-4, "inflow.layers": 3})
+
+
+def both_from(case, change):
+    """A CPU stepper of ``case`` whose state and boundaries ``change(stepper)`` altered (then
+    sorted and listed), and its device twin with boundaries of its own."""
+    import copy
+    cpu = build_stepper(case)
+    change(cpu)
+    cpu._rebuild()
+    cpu._update_density()  # as the device stepper does when it is made
+    gpu = CudaExplicitMPS(cpu.state, cpu.domain, cpu.kernel, cpu.rheology, cpu.model,
+                          cpu.limits, skin=cpu.neighbour_list.skin / cpu.kernel.d0,
+                          time=cpu.time, boundaries=tuple(copy.deepcopy(cpu.boundaries)))
+    assert_same_state(cpu, gpu)
+    return cpu, gpu
+
+
+def test_inflow_on_the_device_matches_cpu():
+    """The conveyor moved on by almost a slice: in the first step its front slice is
+    released into the flume and a new slice is added at its back."""
+    from debrismps.boundaries.inflow import Inflow
+    case = tiny_flume(0.0)
+    shift = 0.01 - 0.5 * build_stepper(case).next_dt() * case.inflow.velocity
+
+    def move_conveyor(stepper):
+        inlet = stepper.state.kind == Kind.INLET
+        stepper.state.position[inlet, 0] += shift
+        next(b for b in stepper.boundaries if isinstance(b, Inflow))._back += shift
+
+    cpu, gpu = both_from(case, move_conveyor)
+    inflow_cpu, inflow_gpu = cpu.boundaries[0], gpu.boundaries[0]
+    builds = cpu.neighbour_list.builds, gpu.neighbour_list.builds
+    spawned = inflow_gpu.spawned
+    assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
+    assert_same_state(cpu, gpu)  # the same ids: the new slice's particles included
+    assert inflow_gpu.released == inflow_cpu.released > 0
+    assert inflow_gpu.spawned == inflow_cpu.spawned > spawned  # a slice was added
+    assert gpu.state.count(Kind.FLUID) == inflow_gpu.released
+    assert gpu.neighbour_list.builds - builds[1] == cpu.neighbour_list.builds - builds[0] == 1
+
+
+def test_outflow_on_the_device_matches_cpu():
+    """The filled flume moved on so that its last layer is past the end: the first step
+    retires it on the device; a checkpoint with the retired particles waiting resumes on the
+    CPU."""
+    from debrismps.boundaries.outflow import Outflow
+    case = tiny_flume(0.02)
+
+    def move_fluid(stepper):
+        fluid = stepper.state.kind == Kind.FLUID
+        stepper.state.position[fluid, 0] += 0.0051
+
+    cpu, gpu = both_from(case, move_fluid)
+    builds = cpu.neighbour_list.builds, gpu.neighbour_list.builds
+    assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
+    assert_same_state(cpu, gpu)
+    outflow_cpu, outflow_gpu = cpu.boundaries[1], gpu.boundaries[1]
+    assert isinstance(outflow_gpu, Outflow)
+    assert outflow_gpu.removed == outflow_cpu.removed == 6  # one layer: 3 across, 2 deep
+    assert np.count_nonzero(gpu.state.kind == Kind.REMOVED) == 6
+    # No rebuild for the retirement (the skin test may still ask for one).
+    assert gpu.neighbour_list.builds - builds[1] == cpu.neighbour_list.builds - builds[0]
+    data = gpu.checkpoint_state()
+    resumed = build_stepper(case)
+    resumed.restore(data)
+    assert math.isclose(resumed.step(), gpu.step(), rel_tol=1e-12)
+    assert_same_state(resumed, gpu)
+    assert resumed.boundaries[1].removed == outflow_gpu.removed
+

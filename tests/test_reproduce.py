@@ -100,6 +100,15 @@ def test_another_series_in_the_directory_is_refused(reproduction, capsys):
     assert "Traceback" not in message
 
 
+def test_series_cases_take_the_backend():
+    from debrismps.reproduce import PAPER_CASES, _settings
+    assert series_case(PAPER_CASES[0], 0.01, 2.0).numerics.backend == "cpu"
+    assert series_case(PAPER_CASES[0], 0.01, 2.0, "cuda").numerics.backend == "cuda"
+    settings = _settings("reproduce", "out", 0.005, 2.0, "cuda")
+    assert settings["backend"] == "cuda" and settings["command"].endswith("--backend cuda")
+    assert "--backend" not in _settings("reproduce", "out", 0.005, 2.0, "cpu")["command"]
+
+
 def test_measurement_times_follow_the_end_time():
     assert measurement_times(2.0) == [0.5, 1.0, 1.5, 2.0]
     assert measurement_times(0.5) == [0.5]

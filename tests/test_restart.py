@@ -100,6 +100,12 @@ def test_resume_refuses_another_case(tmp_path):
         run_case(other, tmp_path / "run", progress=False, resume=True)
     with pytest.raises(CaseError, match="no checkpoint"):
         run_case(other, tmp_path / "nothing", progress=False, resume=True)
+    # The backend is not part of what a checkpoint must match: either resumes the other's.
+    from debrismps.run import check_resumable
+    data = read_checkpoint(newest_checkpoint(tmp_path / "run"))
+    on_device = flume_case(0.005).model_copy(update={"numerics": flume_case(0.005).numerics
+                                                     .model_copy(update={"backend": "cuda"})})
+    check_resumable(on_device, data, tmp_path / "run")
 
 
 def test_failure_is_reported_and_keeps_the_last_checkpoint(tmp_path):

@@ -84,6 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
                             help=f"particle spacing [m] (default {d0:g})")
         series.add_argument("--end-time", type=_positive, default=2.0,
                             help="simulated time per case [s] (default 2.0)")
+        series.add_argument("--backend", choices=["cpu", "cuda"], default="cpu",
+                            help="run the cases on the CPU (default) or an NVIDIA GPU")
         series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
         series.add_argument("--quiet", action="store_true", help="no progress line")
 
@@ -158,10 +160,8 @@ def _cuda_bench(args) -> int:
     except ImportError as error:
         raise CaseError(f"--backend cuda needs numba-cuda (pip install 'debrismps[cuda]'): "
                         f"{error}") from None
-    if args.case != "dam_break":
-        raise CaseError(f"--backend cuda benchmarks the dam break only, not {args.case!r}")
     run_cuda_bench(args.particles, args.steps, warmup=args.warmup, rheology=args.rheology,
-                   as_json=args.json)
+                   as_json=args.json, case=args.case, d0=args.d0)
     return 0
 
 
@@ -170,7 +170,7 @@ def _series(args) -> int:
 
     runner = run_reproduction if args.command == "reproduce" else run_sensitivity
     result, unfinished = runner(args.out, args.d0, args.end_time, force=args.force,
-                                progress=not args.quiet)
+                                progress=not args.quiet, backend=args.backend)
     if result:
         print(f"wrote the comparison in {args.out}")
     if unfinished:

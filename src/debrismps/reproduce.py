@@ -69,10 +69,10 @@ def measurement_times(end_time: float) -> list[float]:
     return sorted(times)
 
 
-def series_case(entry: SeriesCase, d0: float, end_time: float) -> Case:
+def series_case(entry: SeriesCase, d0: float, end_time: float, backend: str = "cpu") -> Case:
     path = resources.files("debrismps").joinpath("examples", f"{entry.example}.toml")
     times = measurement_times(end_time)
-    overrides = {"particles.d0": d0, "time.end_time": end_time,
+    overrides = {"particles.d0": d0, "time.end_time": end_time, "numerics.backend": backend,
                  "measurements.profile_times": times, "measurements.planview_times": times,
                  "measurements.profile_station": STATION}
     overrides.update(dict(entry.overrides))
@@ -114,7 +114,8 @@ def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, fo
     from .run import run_case
 
     d0, end_time = settings["d0"], settings["end_time"]
-    cases = {e.key: series_case(e, d0, end_time) for e in entries}  # bad input fails first
+    backend = settings.get("backend", "cpu")
+    cases = {e.key: series_case(e, d0, end_time, backend) for e in entries}  # bad input first
     out = prepare_series(out, settings, force)
     runs: dict[str, Path] = {}
     unfinished: list[str] = []
@@ -140,11 +141,12 @@ def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, fo
 
 
 def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
-                     force: bool = False, progress: bool = True) -> tuple[dict, list[str]]:
+                     force: bool = False, progress: bool = True,
+                     backend: str = "cpu") -> tuple[dict, list[str]]:
     """Run the paper's three cases and write the comparison; returns (result, unfinished)."""
     from .analysis.reproduction import write_reproduction
 
-    settings = _settings("reproduce", out, d0, end_time)
+    settings = _settings("reproduce", out, d0, end_time, backend)
     runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress)
     if any(not (runs[k] / "summary.json").is_file() for k in runs):
         return {}, unfinished  # interrupted before every case had started: nothing to compare
@@ -153,11 +155,12 @@ def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
 
 
 def run_sensitivity(out: Path, d0: float = 0.01, end_time: float = 2.0, *,
-                    force: bool = False, progress: bool = True) -> tuple[dict, list[str]]:
+                    force: bool = False, progress: bool = True,
+                    backend: str = "cpu") -> tuple[dict, list[str]]:
     """Run case (a) with each open choice changed; writes sensitivity.json and .md."""
     from .analysis.sensitivity import write_sensitivity
 
-    settings = _settings("sensitivity", out, d0, end_time)
+    settings = _settings("sensitivity", out, d0, end_time, backend)
     runs, unfinished = run_series(out, SENSITIVITY_CASES, settings, force=force,
                                   progress=progress)
     labels = {e.key: e.label for e in SENSITIVITY_CASES}
@@ -175,11 +178,14 @@ def _threads_used(run_dirs, default):
     return used[0] if len(used) == 1 else used
 
 
-def _settings(series: str, out: Path, d0: float, end_time: float) -> dict:
+def _settings(series: str, out: Path, d0: float, end_time: float, backend: str) -> dict:
+    command = f"debrismps {series} --out {out} --d0 {d0:g} --end-time {end_time:g}"
+    if backend != "cpu":
+        command += f" --backend {backend}"
     return {"series": series, "d0": d0, "end_time": end_time, "station": STATION,
-            "profile_time": min(PROFILE_TIME, end_time),
-            "command": f"debrismps {series} --out {out} --d0 {d0:g} --end-time {end_time:g}",
-            "cores": os.cpu_count(), "numba_threads": numba.get_num_threads()}
+            "profile_time": min(PROFILE_TIME, end_time), "command": command,
+            "backend": backend, "cores": os.cpu_count(),
+            "numba_threads": numba.get_num_threads()}
 
 
 def _say(enabled: bool, text: str) -> None:

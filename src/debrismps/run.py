@@ -192,6 +192,8 @@ def case_json(case: Case) -> str:
 def check_resumable(case: Case, data: dict, out: Path) -> None:
     before = checkpoint_case(data)
     now = json.loads(case_json(case))
+    for section in (before, now):  # either backend resumes the other's checkpoints
+        section.get("numerics", {}).pop("backend", None)
     changed = sorted(k for k in set(before) | set(now)
                      if k not in RESUMABLE_CHANGES and before.get(k) != now.get(k))
     if changed:

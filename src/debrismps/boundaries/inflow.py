@@ -19,8 +19,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit, prange
 
-from ..kinds import Kind
+from ..kinds import FLUID, INLET, Kind
 from ..state import ParticleState
 
 
@@ -79,6 +80,26 @@ class Hydrograph:
     @property
     def peak(self) -> float:
         return float(self.discharges.max())
+
+
+@njit(inline="always", cache=True)
+def release_at(position, kind, x_in, i):
+    """Release inlet particle i into the flow if it reached the inflow plane; returns 1 if
+    it was released."""
+    if kind[i] == INLET and position[i, 0] >= x_in:
+        kind[i] = FLUID
+        return 1
+    return 0
+
+
+@njit(parallel=True, cache=True)
+def release_crossed(position, kind, x_in):
+    """``release_at`` for every particle; returns how many were released."""
+    n = position.shape[0]
+    released = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        released[i] = release_at(position, kind, x_in, i)
+    return released.sum()
 
 
 class Inflow:
@@ -150,28 +171,45 @@ class Inflow:
         self._back = float(data["back"])
         self._next_id = int(data["next_id"])
 
-    def apply(self, stepper) -> bool:
-        state = stepper.state
-        changed = False
-        crossed = (state.kind == Kind.INLET) & (state.position[:, 0] >= self.x_in)
-        count = int(np.count_nonzero(crossed))
-        if count:
-            state.kind[crossed] = Kind.FLUID
-            self.released += count
-            changed = True
-        self._back += self.velocity * stepper.last_dt
+    @property
+    def _next_slice_at(self) -> float:
+        """The conveyor takes a new slice once its last one has moved this far."""
+        return self.x_in - (self.layers - 0.5) * self.d0 + self.d0 - 1e-12
+
+    def advance(self, dt: float) -> None:
+        """Move the conveyor on by one step (``apply`` does it; the CUDA backend, which
+        releases the particles on the device, calls it and ``new_slices`` itself)."""
+        self._back += self.velocity * dt
+
+    def new_slices(self, time: float, max_id) -> ParticleState | None:
+        """The slices the conveyor takes at ``time`` (after ``advance``), as new inlet
+        particles, or None; ``max_id()`` gives the largest id in use (asked only if there
+        are new particles)."""
         new = []
-        while self._back >= self.x_in - (self.layers - 0.5) * self.d0 + self.d0 - 1e-12:
+        while self._back >= self._next_slice_at:
             self._back -= self.d0
-            t_cross = stepper.time + (self.x_in - self._back) / self.velocity
+            t_cross = time + (self.x_in - self._back) / self.velocity
             new.append(self._slice(self._back, t_cross))
-        if new:
-            positions = np.concatenate(new)
-            if len(positions):
-                self._next_id = max(self._next_id, int(state.id.max()) + 1)
-                added = self._particles(positions)
-                stepper.state = state.extended(added)
-                changed = True
+        if not new:
+            return None
+        positions = np.concatenate(new)
+        if not len(positions):
+            return None
+        self._next_id = max(self._next_id, int(max_id()) + 1)
+        return self._particles(positions)
+
+    def apply(self, stepper) -> bool:
+        """Release the inlet particles that reached x_in into the flow, move the conveyor on
+        and add its new slices; returns whether the particle set changed (a rebuild)."""
+        state = stepper.state
+        count = int(release_crossed(state.position, state.kind, self.x_in))
+        self.released += count
+        changed = count > 0
+        self.advance(stepper.last_dt)
+        added = self.new_slices(stepper.time, lambda: state.id.max())
+        if added is not None:
+            stepper.state = state.extended(added)
+            changed = True
         return changed
 
     def released_volume(self) -> float:

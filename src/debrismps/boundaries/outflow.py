@@ -1,10 +1,48 @@
-"""Outflow: fluid particles past the downstream end are removed and counted."""
+"""Outflow: fluid particles past the downstream end are retired and counted.
+
+A retired particle is not taken out of the arrays at once, which would need a new neighbour
+list: it becomes REMOVED, stops and is parked far beyond the domain, where every pair it is
+listed in has weight 0, so that no sum sees it; the skin test ignores it and the next regular
+rebuild drops it. At a steady outflow this saves a rebuild every few steps.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit, prange
 
-from ..kinds import Kind
+from ..kinds import FLUID, REMOVED
+
+
+def parking_offset(domain_length: np.ndarray, cutoff: float) -> float:
+    """How far down x a retired particle is moved: farther than the domain is long plus the
+    neighbour cutoff, so beyond re of every particle in it."""
+    return 10.0 * (float(np.max(domain_length)) + cutoff)
+
+
+@njit(inline="always", cache=True)
+def retire_at(position, velocity, kind, number_density, pressure, x_end, offset, i):
+    """Retire particle i if it is fluid and past x_end; returns 1 if it was retired."""
+    if kind[i] != FLUID or not position[i, 0] > x_end:
+        return 0
+    kind[i] = REMOVED
+    for a in range(3):
+        velocity[i, a] = 0.0
+    position[i, 0] += offset
+    number_density[i] = 0.0
+    pressure[i] = 0.0
+    return 1
+
+
+@njit(parallel=True, cache=True)
+def retire_past(position, velocity, kind, number_density, pressure, x_end, offset):
+    """``retire_at`` for every particle; returns how many were retired."""
+    n = position.shape[0]
+    retired = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        retired[i] = retire_at(position, velocity, kind, number_density, pressure, x_end,
+                               offset, i)
+    return retired.sum()
 
 
 class Outflow:
@@ -19,12 +57,12 @@ class Outflow:
         self.removed = int(data["removed"])
 
     def apply(self, stepper) -> bool:
-        """Retire the fluid particles past ``x_end``; returns False: no rebuild is needed
-        (``ExplicitMPS.retire``), which at a steady outflow would otherwise come every few
-        steps."""
-        state = stepper.state
-        past = np.flatnonzero((state.kind == Kind.FLUID) & (state.position[:, 0] > self.x_end))
-        if past.size:
-            stepper.retire(past)
-            self.removed += int(past.size)
+        """Retire the fluid particles past ``x_end``; returns False: no rebuild is needed."""
+        s = stepper.state
+        offset = parking_offset(stepper.domain.length, stepper.neighbour_list.cutoff)
+        count = int(retire_past(s.position, s.velocity, s.kind, s.number_density, s.pressure,
+                                self.x_end, offset))
+        if count:
+            self.removed += count
+            stepper.fluid_changed()
         return False

@@ -1,43 +1,49 @@
-"""Throughput of the CUDA backend on the dam break (``run_cuda_bench``)."""
+"""Throughput of the CUDA backend on the bench cases of ``debrismps.bench`` (``run_cuda_bench``)."""
 
 from __future__ import annotations
 
 import json
 import time
 
-from ..bench import dam_break_case
-from ..case import parse_case
+from ..bench import bench_case
 from .build import build_cuda_stepper
 
 
 def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
-                   rheology: str = "newtonian", as_json: bool = False) -> dict:
-    """Step the dam break of about ``particles`` particles on the device; prints and
-    returns particle-steps/s and the seconds per step of each phase.
+                   rheology: str = "newtonian", as_json: bool = False,
+                   case: str = "dam_break", d0: float | None = None) -> dict:
+    """Step a bench case (the dam break of about ``particles`` particles, or the running
+    flume) on the device; prints and returns particle-steps/s (every particle held) and the
+    seconds per step of each phase.
 
     The ``warmup`` steps first compile the kernels (the first run of a process) and are not
     timed. Phase times come from CUDA events on the device's timeline.
     """
     started = time.perf_counter()
-    stepper = build_cuda_stepper(parse_case(dam_break_case(particles, rheology)))
+    chosen = bench_case(case, particles, d0, rheology)
+    stepper = build_cuda_stepper(chosen)
     for _ in range(warmup):
         stepper.step()
     warm_s = time.perf_counter() - started
     stepper.counters = type(stepper.counters)()
     builds_before = stepper.neighbour_list.builds
     started = time.perf_counter()
+    held = 0
     for _ in range(steps):
+        held += stepper.state.size  # the inflow adds particles as it runs
         stepper.step()
     elapsed = time.perf_counter() - started
     n = stepper.state.size
     result = {
         "backend": "cuda",
+        "case": case,
         "device": stepper.device,
-        "rheology": rheology,
+        "rheology": chosen.rheology.law,
         "particles": n,
+        "d0": chosen.particles.d0,
         "steps": steps,
         "seconds": elapsed,
-        "particle_steps_per_s": n * steps / elapsed,
+        "particle_steps_per_s": held / elapsed,
         "pair_interactions_per_s": stepper.counters.pair_visits / elapsed,
         "ms_per_step": 1e3 * elapsed / steps,
         "phase_ms_per_step": {k: 1e3 * v / steps
@@ -50,7 +56,8 @@ def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
         print(json.dumps(result, indent=2))
     else:
         phases = "  ".join(f"{k} {v:.2f}" for k, v in result["phase_ms_per_step"].items())
-        print(f"cuda dam break ({rheology}) on {result['device']}: {n} particles, {steps} steps: "
+        print(f"cuda {case} ({result['rheology']}) on {result['device']}: {n} particles, "
+              f"{steps} steps: "
               f"{result['particle_steps_per_s']:.3g} particle-steps/s, "
               f"{result['ms_per_step']:.2f} ms/step ({phases} ms), "
               f"{result['neighbour_list_builds']} list builds; setup+warmup {warm_s:.1f} s")

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..case import Case, CaseError
+from ..case import Case
 from ..run import build_stepper
 from .device import require_device
 from .stepper import CudaExplicitMPS
@@ -12,8 +12,6 @@ def build_cuda_stepper(case: Case) -> CudaExplicitMPS:
     """The CUDA counterpart of ``run.build_stepper``: the same state, law, model and limits
     (taken from the CPU stepper that ``build_stepper`` makes), stepped on the device."""
     require_device()
-    if case.inflow is not None:
-        raise CaseError("the CUDA backend does not yet support [inflow]; use backend = 'cpu'")
     if getattr(case.numerics, "backend", "cpu") != "cpu":  # build_stepper would come back here
         case = case.model_copy(update={
             "numerics": case.numerics.model_copy(update={"backend": "cpu"})})

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 from numba import cuda, float64
 
-from ..kinds import FLUID
+from ..boundaries.inflow import release_at
+from ..boundaries.outflow import retire_at
+from ..kinds import FLUID, REMOVED
 from ..neighbors import displacement2_at
 from ..operators.laplacian import viscous_acceleration_at
 from ..operators.shear_rate import shear_rate_at
@@ -35,7 +37,9 @@ MAX_MOVED2 = 2  # largest squared displacement since the neighbour list was buil
 MAX_SHEAR_RATE = 3  # largest |du_x/dz| of a fluid particle (Tsubaki)
 CAPPED = 4  # shear-rate cap uses (Tsubaki)
 COLLISIONS = 5  # collisions that changed a velocity
-SUMMARY_SIZE = 6
+RELEASED = 6  # inlet particles released into the flow at the inflow plane in this step
+RETIRED = 7  # fluid particles retired at the outflow in this step
+SUMMARY_SIZE = 8
 
 _predict_at = shared(predict_at)
 _collide_and_compress_at = shared(collide_and_compress_at)
@@ -47,6 +51,8 @@ _shear_rate_at = shared(shear_rate_at)
 _capped_shear_rate_at = shared(capped_shear_rate_at)
 _is_stressed_at = shared(is_stressed_at)
 _tsubaki_acceleration_at = shared(tsubaki_acceleration_at)
+_retire_at = shared(retire_at)
+_release_at = shared(release_at)
 
 
 @cuda.jit(device=True)
@@ -184,7 +190,8 @@ def correct(position, velocity, pressure, kind, start, neighbours, re, n0, perio
 
 @cuda.jit
 def measure(position, reference, velocity, kind, collisions, period, summary):
-    """Speeds, displacement since the list was built and collisions, into ``summary``."""
+    """Speeds, displacement since the list was built (retired particles, parked, left out)
+    and collisions, into ``summary``."""
     top_speed = cuda.shared.array(THREADS, float64)
     speed_sum = cuda.shared.array(THREADS, float64)
     top_moved = cuda.shared.array(THREADS, float64)
@@ -195,7 +202,8 @@ def measure(position, reference, velocity, kind, collisions, period, summary):
     hits = 0.0
     if i < position.shape[0]:
         speed2 = _fluid_speed2_at(velocity, kind, i)
-        moved2 = _displacement2_at(position, reference, period, i)
+        if kind[i] != REMOVED:
+            moved2 = _displacement2_at(position, reference, period, i)
         hits = float(collisions[i])
     block_top_speed, block_speed_sum = _block_max_and_sum(top_speed, speed_sum, speed2, speed2)
     block_top_moved, block_hits = _block_max_and_sum(top_moved, hit_sum, moved2, hits)
@@ -204,3 +212,22 @@ def measure(position, reference, velocity, kind, collisions, period, summary):
         cuda.atomic.add(summary, SPEED2_SUM, block_speed_sum)
         cuda.atomic.max(summary, MAX_MOVED2, block_top_moved)
         cuda.atomic.add(summary, COLLISIONS, block_hits)
+
+
+@cuda.jit
+def release_crossed(position, kind, x_in, summary):
+    """The inflow plane on the device (``boundaries.inflow.release_at``), counted in
+    ``summary``."""
+    i = cuda.grid(1)
+    if i < position.shape[0]:
+        if _release_at(position, kind, x_in, i):
+            cuda.atomic.add(summary, RELEASED, 1.0)
+
+
+@cuda.jit
+def retire_past(position, velocity, kind, number_density, pressure, x_end, offset, summary):
+    """The outflow on the device (``boundaries.outflow.retire_at``), counted in ``summary``."""
+    i = cuda.grid(1)
+    if i < position.shape[0]:
+        if _retire_at(position, velocity, kind, number_density, pressure, x_end, offset, i):
+            cuda.atomic.add(summary, RETIRED, 1.0)

@@ -21,7 +21,7 @@ import numpy as np
 from numba import cuda
 
 from ..domain import Domain
-from ..kinds import FLUID, INLET
+from ..kinds import FLUID, INLET, REMOVED
 from ..neighbors import COUNT, FILL, MARK, CellGrid, cell_of, scan_cells_at
 from .device import THREADS, blocks, shared
 from .scan import Scan
@@ -47,11 +47,18 @@ def _in_cell_order(position, by_cell, cell_position):
             cell_position[m, a] = position[j, a]
 
 
+@cuda.jit(device=True)
+def _is_moving(kind, i):
+    # Retired particles (REMOVED) were fluid when the list was built: a rebuild from a
+    # checkpoint's reference lists them as then (the CPU's ``restore`` does the same).
+    return kind[i] == FLUID or kind[i] == INLET or kind[i] == REMOVED
+
+
 @cuda.jit
 def _count_moving(position, kind, cell, cell_start, by_cell, cell_position, shape, offsets,
                   offset_count, period, cutoff2, no_buffer, reached, count):
     i = cuda.grid(1)
-    if i < position.shape[0] and (kind[i] == FLUID or kind[i] == INLET):
+    if i < position.shape[0] and _is_moving(kind, i):
         count[i] = _scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape,
                                   offsets, offset_count, period, cutoff2, MARK, no_buffer, 0,
                                   reached, i)
@@ -64,7 +71,7 @@ def _count_fixed(position, kind, cell, cell_start, by_cell, cell_position, shape
     list (it cannot come within re of anything before the next build)."""
     i = cuda.grid(1)
     if i < position.shape[0]:
-        moving = kind[i] == FLUID or kind[i] == INLET
+        moving = _is_moving(kind, i)
         if not moving:
             count[i] = 0
             if reached[i]:

@@ -114,6 +114,20 @@ class DeviceParticles:
         self.collisions = cuda.to_device(np.zeros(n, dtype=np.int32))
         self._key = cuda.device_array(n, np.int64)
 
+    def extend(self, added: ParticleState) -> None:
+        """Append particles (a small host batch: a new inflow slice) after the present ones;
+        the present ones are copied on the device, only the batch crosses the bus."""
+        n, m = self.size, added.size
+        for name in FIELDS:
+            source = self.arrays[name]
+            target = cuda.device_array((n + m,) + source.shape[1:], source.dtype)
+            target[:n].copy_to_device(source)
+            target[n:].copy_to_device(np.ascontiguousarray(getattr(added, name),
+                                                           dtype=source.dtype))
+            self.arrays[name] = target
+        self._allocate_work()
+        self.layout_version += 1
+
     def swap_position(self) -> None:
         self.arrays["position"], self.position_work = self.position_work, self.arrays["position"]
 

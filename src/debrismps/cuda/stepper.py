@@ -16,6 +16,8 @@ from dataclasses import fields
 import numpy as np
 from numba import cuda
 
+from ..boundaries.inflow import Inflow
+from ..boundaries.outflow import Outflow, parking_offset
 from ..case import CaseError
 from ..domain import Domain
 from ..kinds import Kind
@@ -92,6 +94,17 @@ class _DeviceTsubaki:
         self.law.max_shear_rate = float(summary[kernels.MAX_SHEAR_RATE])
 
 
+def _open_boundaries(boundaries: list) -> tuple[Inflow | None, Outflow | None]:
+    """The inflow and the outflow among ``boundaries`` (each at most once)."""
+    inflow = [b for b in boundaries if isinstance(b, Inflow)]
+    outflow = [b for b in boundaries if isinstance(b, Outflow)]
+    other = [b for b in boundaries if not isinstance(b, (Inflow, Outflow))]
+    if other or len(inflow) > 1 or len(outflow) > 1:
+        raise CaseError("the CUDA backend supports one inflow and one outflow; use "
+                        "backend = 'cpu'")
+    return (inflow[0] if inflow else None), (outflow[0] if outflow else None)
+
+
 def _device_rheology(rheology: Rheology, kernel: KernelConstants):
     if isinstance(rheology, Newtonian):
         return _DeviceNewtonian(rheology, kernel)
@@ -130,21 +143,20 @@ class CudaExplicitMPS:
                  rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
                  skin: float = 0.3, time: float = 0.0, boundaries: tuple = ()):
         self.device = require_device()
-        if boundaries:
-            raise CaseError("the CUDA backend does not yet support [inflow] (open boundaries "
-                            "change the particle set); use backend = 'cpu'")
         self.domain = domain
         self.kernel = kernel
         self.rheology = rheology
         self.model = model
         self.limits = limits
         self.time = time
-        self.boundaries: list = []
+        self.boundaries = list(boundaries)
+        self._inflow, self._outflow = _open_boundaries(self.boundaries)
         self.counters = StepCounters()
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
         self.last_dt = 0.0
         self.form = FORMS[model.pressure_gradient]
         self.neighbour_list = DeviceNeighbourList(domain, kernel.re, skin * kernel.d0)
+        self._parking = parking_offset(domain.length, self.neighbour_list.cutoff)
         self._reorder = Reorder(domain, self.neighbour_list.grid)
         self._law = _device_rheology(rheology, kernel)
         self._body_force = cuda.to_device(np.asarray(model.body_force, dtype=np.float64))
@@ -182,6 +194,9 @@ class CudaExplicitMPS:
     def _load(self, state: ParticleState) -> None:
         self._particles = DeviceParticles(state)
         self._host = HostState(self._particles)
+        # At least the largest id present (ids are never changed, removal only lowers the
+        # maximum), so that new inflow slices continue the ids without a read-back.
+        self._max_id = int(state.id.max()) if state.size else -1
 
     @property
     def fluid(self) -> np.ndarray:
@@ -288,6 +303,14 @@ class CudaExplicitMPS:
         p.swap_velocity()
         marks.mark(5)
 
+        if self._inflow is not None:
+            kernels.release_crossed[grid, THREADS](p.position, p.kind, self._inflow.x_in,
+                                                   self._summary)
+        if self._outflow is not None:
+            kernels.retire_past[grid, THREADS](p.position, p.velocity, p.kind,
+                                               p.number_density, p.pressure,
+                                               self._outflow.x_end, self._parking,
+                                               self._summary)
         self._reduce()
         marks.mark(6)
         self._summary.copy_to_host(self._summary_host)  # the step's one synchronisation
@@ -305,7 +328,33 @@ class CudaExplicitMPS:
         for name, (a, b) in zip(PHASES, ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5))):
             seconds[name] += marks.seconds(a, b)
         seconds["neighbours"] += marks.seconds(5, 6)
+        self._open_boundaries_after_step(dt, summary)
         return dt
+
+    def _open_boundaries_after_step(self, dt: float, summary: np.ndarray) -> None:
+        """The counts of the step's release (inflow plane) and retirement (outflow), both
+        done on the device; the conveyor moved on, and its new slices, made on the host,
+        appended on the device. Released or added particles need a rebuild, as on the CPU."""
+        released = int(summary[kernels.RELEASED])
+        retired = int(summary[kernels.RETIRED])
+        if released or retired:
+            self._particles.layout_version += 1  # kinds changed: the host copy is stale
+        if self._outflow is not None:
+            self._outflow.removed += retired
+        if self._inflow is None:
+            return
+        started = clock.perf_counter()
+        inflow = self._inflow
+        inflow.released += released
+        inflow.advance(dt)
+        added = inflow.new_slices(self.time, lambda: self._max_id)
+        if added is not None:
+            self._particles.extend(added)
+            self._max_id = max(self._max_id, int(added.id.max()))
+        if released or added is not None:
+            self._rebuild()
+            self._measure()
+        self.counters.phase_seconds["neighbours"] += clock.perf_counter() - started
 
     @property
     def passes_per_step(self) -> int:
@@ -328,6 +377,9 @@ class CudaExplicitMPS:
         })
         for key, value in self.rheology.checkpoint_state().items():
             data[f"rheology.{key}"] = np.asarray(value)
+        for number, boundary in enumerate(self.boundaries):
+            for key, value in boundary.checkpoint_state().items():
+                data[f"boundary{number}.{key}"] = np.asarray(value)
         return data
 
     def restore(self, data: dict) -> None:
@@ -343,4 +395,6 @@ class CudaExplicitMPS:
         self._build_list(reference)
         self.neighbour_list.builds = int(data["stepper.list_builds"])
         self.rheology.restore_state(_section(data, "rheology."))
+        for number, boundary in enumerate(self.boundaries):
+            boundary.restore_state(_section(data, f"boundary{number}."))
         self._measure()

@@ -99,26 +99,9 @@ class ExplicitMPS:
         self._allocate()
         self._rebuilt = True
 
-    def retire(self, indices: np.ndarray) -> None:
-        """Take particles out of the flow (at an outflow) without rebuilding the list.
-
-        They become REMOVED, stop, and are parked far beyond the domain, where every pair
-        they are listed in has weight 0, so no sum sees them; the next rebuild drops them.
-        Their list reference stays, so that a restart rebuilds the same list, and the skin
-        test ignores them.
-        """
-        s = self.state
-        s.kind[indices] = Kind.REMOVED
-        s.velocity[indices] = 0.0
-        s.position[indices, 0] += self._parking_offset
-        s.number_density[indices] = 0.0
-        s.pressure[indices] = 0.0
-        self.fluid = np.flatnonzero(s.kind == Kind.FLUID)
-
-    @property
-    def _parking_offset(self) -> float:
-        # Farther than the domain is long plus the cutoff: beyond re of every particle in it.
-        return 10.0 * (float(np.max(self.domain.length)) + self.neighbour_list.cutoff)
+    def fluid_changed(self) -> None:
+        """Particles stopped being fluid without a rebuild (retired at an outflow)."""
+        self.fluid = np.flatnonzero(self.state.kind == Kind.FLUID)
 
     @property
     def neighbourhood(self) -> Neighbourhood:
