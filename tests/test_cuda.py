@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from debrismps.bench import dam_break_raw
-from debrismps.case import CaseError, load_case, parse_case
+from debrismps.case import load_case, parse_case
 from debrismps.cuda.device import SIMULATED, device_status
 
 usable, where = device_status()

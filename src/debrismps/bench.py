@@ -89,6 +89,19 @@ def _peak_memory_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
+def timed_steps(stepper, steps: int) -> tuple[int, float, int]:
+    """Step ``steps`` times from fresh counters; returns (particle-steps, counting every
+    particle held at each step, seconds, neighbour-list builds)."""
+    stepper.counters = type(stepper.counters)()
+    builds_before = stepper.neighbour_list.builds
+    started = time.perf_counter()
+    held = 0
+    for _ in range(steps):
+        held += stepper.state.size  # the inflow adds particles as it runs
+        stepper.step()
+    return held, time.perf_counter() - started, stepper.neighbour_list.builds - builds_before
+
+
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
               as_json: bool = False, warmup: int = 100, rheology: str = "newtonian",
               case: str = "dam_break", d0: float | None = None) -> dict:
@@ -102,14 +115,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
         stepper.step()
     warm_s = time.perf_counter() - compile_started
 
-    stepper.counters = type(stepper.counters)()
-    builds_before = stepper.neighbour_list.builds
-    started = time.perf_counter()
-    held = 0
-    for _ in range(steps):
-        held += stepper.state.size  # the inflow adds particles as it runs
-        stepper.step()
-    elapsed = time.perf_counter() - started
+    held, elapsed, builds = timed_steps(stepper, steps)
     counters = stepper.counters
     state = stepper.state
     n = state.size
@@ -128,7 +134,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
         "pair_interactions_per_s": counters.pair_visits / elapsed,
         "neighbour_pairs_per_listed_particle": stepper.neighbour_list.pair_count / max(
             1, stepper.listed.size),
-        "neighbour_list_builds": stepper.neighbour_list.builds - builds_before,
+        "neighbour_list_builds": builds,
         "phase_seconds_per_step": {k: v / steps for k, v in counters.phase_seconds.items()},
         "warmup_steps": warmup,
         "warmup_seconds": warm_s,

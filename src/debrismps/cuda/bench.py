@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import time
 
-from ..bench import bench_case
+from ..bench import bench_case, timed_steps
 from .build import build_cuda_stepper
 
 
@@ -25,14 +25,7 @@ def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
     for _ in range(warmup):
         stepper.step()
     warm_s = time.perf_counter() - started
-    stepper.counters = type(stepper.counters)()
-    builds_before = stepper.neighbour_list.builds
-    started = time.perf_counter()
-    held = 0
-    for _ in range(steps):
-        held += stepper.state.size  # the inflow adds particles as it runs
-        stepper.step()
-    elapsed = time.perf_counter() - started
+    held, elapsed, builds = timed_steps(stepper, steps)
     n = stepper.state.size
     result = {
         "backend": "cuda",
@@ -48,7 +41,7 @@ def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
         "ms_per_step": 1e3 * elapsed / steps,
         "phase_ms_per_step": {k: 1e3 * v / steps
                               for k, v in stepper.counters.phase_seconds.items()},
-        "neighbour_list_builds": stepper.neighbour_list.builds - builds_before,
+        "neighbour_list_builds": builds,
         "neighbour_pairs": stepper.neighbour_list.pair_count,
         "setup_and_warmup_s": warm_s,
     }

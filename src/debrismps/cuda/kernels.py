@@ -20,7 +20,6 @@ from ..boundaries.outflow import retire_at
 from ..kinds import FLUID, REMOVED
 from ..neighbors import displacement2_at
 from ..operators.laplacian import viscous_acceleration_at
-from ..operators.shear_rate import shear_rate_at
 from ..rheology.tsubaki import capped_shear_rate_at, is_stressed_at, tsubaki_acceleration_at
 from ..solver.passes import (
     collide_and_compress_at,
@@ -47,7 +46,6 @@ _correct_at = shared(correct_at)
 _fluid_speed2_at = shared(fluid_speed2_at)
 _displacement2_at = shared(displacement2_at)
 _viscous_acceleration_at = shared(viscous_acceleration_at)
-_shear_rate_at = shared(shear_rate_at)
 _capped_shear_rate_at = shared(capped_shear_rate_at)
 _is_stressed_at = shared(is_stressed_at)
 _tsubaki_acceleration_at = shared(tsubaki_acceleration_at)

@@ -25,7 +25,14 @@ from ..operators.gradient import FORMS
 from ..operators.kernel import DIMENSIONS, KernelConstants
 from ..rheology import Newtonian, Rheology, Tsubaki
 from ..rheology.base import Neighbourhood
-from ..solver.stepper import PHASES, ExplicitMPS, FluidModel, StepCounters, _section
+from ..solver.stepper import (
+    PHASES,
+    ExplicitMPS,
+    FluidModel,
+    StepCounters,
+    restore_stepper,
+    stepper_checkpoint,
+)
 from ..solver.timestep import TimeStepLimits
 from ..state import ParticleState
 from . import kernels
@@ -364,37 +371,19 @@ class CudaExplicitMPS:
     # --- checkpoints (the CPU stepper's format: either backend resumes the other's) --------
 
     def checkpoint_state(self) -> dict:
-        c = self.counters
         # Copies: the host state's arrays are read-only, and a restore may write to these.
         data = {f"state.{f.name}": np.array(getattr(self.state, f.name))
                 for f in fields(ParticleState)}
-        data.update({
-            "stepper.time": np.array(self.time),
-            "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
-                                          c.removed_outside], dtype=np.int64),
-            "stepper.list_reference": self.neighbour_list.reference.copy_to_host(),
-            "stepper.list_builds": np.array(self.neighbour_list.builds),
-        })
-        for key, value in self.rheology.checkpoint_state().items():
-            data[f"rheology.{key}"] = np.asarray(value)
-        for number, boundary in enumerate(self.boundaries):
-            for key, value in boundary.checkpoint_state().items():
-                data[f"boundary{number}.{key}"] = np.asarray(value)
+        data.update(stepper_checkpoint(self, self.neighbour_list.reference.copy_to_host()))
         return data
 
     def restore(self, data: dict) -> None:
         """Continue from a checkpoint of the same case (``checkpoint_state``, either backend)."""
         self._load(ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
                                     for f in fields(ParticleState)}))
-        self.time = float(data["stepper.time"])
-        steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
-        self.counters = StepCounters(steps, pairs, collisions, removed)
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order, as the CPU stepper does: the same list.
         reference = cuda.to_device(np.ascontiguousarray(data["stepper.list_reference"]))
         self._build_list(reference)
-        self.neighbour_list.builds = int(data["stepper.list_builds"])
-        self.rheology.restore_state(_section(data, "rheology."))
-        for number, boundary in enumerate(self.boundaries):
-            boundary.restore_state(_section(data, f"boundary{number}."))
+        restore_stepper(self, data)
         self._measure()

@@ -74,7 +74,7 @@ class Simulation:
     finalizers: list[Callable[["Simulation", Outcome], None]] = field(default_factory=list)
     wall_time_s: float = 0.0  # of the whole run, earlier segments of a resumed run included
     wall_time_before_s: float = 0.0  # spent by the segments before a resume
-    _started: float | None = None
+    _started: float | None = field(default=None, init=False, repr=False)
 
     @property
     def time(self) -> float:

@@ -191,50 +191,26 @@ class ExplicitMPS:
 
     def checkpoint_state(self) -> dict:
         """Everything needed to continue exactly from here, as named arrays."""
-        c = self.counters
         data = {f"state.{f.name}": getattr(self.state, f.name) for f in fields(self.state)}
-        data.update({
-            "stepper.time": np.array(self.time),
-            "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
-                                          c.removed_outside], dtype=np.int64),
-            "stepper.list_reference": self.neighbour_list.reference,
-            "stepper.list_builds": np.array(self.neighbour_list.builds),
-        })
-        for key, value in self.rheology.checkpoint_state().items():
-            data[f"rheology.{key}"] = np.asarray(value)
-        for number, boundary in enumerate(self.boundaries):
-            for key, value in boundary.checkpoint_state().items():
-                data[f"boundary{number}.{key}"] = np.asarray(value)
+        data.update(stepper_checkpoint(self, self.neighbour_list.reference))
         return data
 
     def restore(self, data: dict) -> None:
         """Continue from a checkpoint of the same case (``checkpoint_state``)."""
         self.state = ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
                                       for f in fields(ParticleState)})
-        self.time = float(data["stepper.time"])
-        steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
-        self.counters = StepCounters(steps, pairs, collisions, removed)
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order: the same list, so the run continues bit for bit.
         kind = self.state.kind
         # Removed particles were fluid when the list was built (a rebuild drops them).
         moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
-        reference = np.ascontiguousarray(data["stepper.list_reference"])
-        if reference.shape[0] == kind.shape[0]:
-            self.neighbour_list.build(reference, moving=moving)
-        else:
-            # Particles entered after the last build, so the next step rebuilds from the
-            # current state, as the uninterrupted run does; until then any valid list serves.
-            self.neighbour_list.build(self.state.position, moving=moving)
-            self.neighbour_list.reference = reference
-        self.neighbour_list.builds = int(data["stepper.list_builds"])
+        self.neighbour_list.build(np.ascontiguousarray(data["stepper.list_reference"]),
+                                  moving=moving)
         self.fluid = np.flatnonzero(kind == Kind.FLUID)
         self.listed = np.flatnonzero(self.neighbour_list.active)
         self._allocate()
         self._rebuilt = True
-        self.rheology.restore_state(_section(data, "rheology."))
-        for number, boundary in enumerate(self.boundaries):
-            boundary.restore_state(_section(data, f"boundary{number}."))
+        restore_stepper(self, data)
 
     @property
     def passes_per_step(self) -> int:
@@ -246,6 +222,37 @@ class ExplicitMPS:
 
     def _swap_velocity(self) -> None:
         self.state.velocity, self._velocity_work = self._velocity_work, self.state.velocity
+
+
+def stepper_checkpoint(stepper, list_reference: np.ndarray) -> dict:
+    """A stepper's checkpoint entries besides its particle state (either backend): time,
+    counters, the list's reference positions and builds, the rheology and the boundaries."""
+    c = stepper.counters
+    data = {
+        "stepper.time": np.array(stepper.time),
+        "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
+                                      c.removed_outside], dtype=np.int64),
+        "stepper.list_reference": list_reference,
+        "stepper.list_builds": np.array(stepper.neighbour_list.builds),
+    }
+    for key, value in stepper.rheology.checkpoint_state().items():
+        data[f"rheology.{key}"] = np.asarray(value)
+    for number, boundary in enumerate(stepper.boundaries):
+        for key, value in boundary.checkpoint_state().items():
+            data[f"boundary{number}.{key}"] = np.asarray(value)
+    return data
+
+
+def restore_stepper(stepper, data: dict) -> None:
+    """Take back what ``stepper_checkpoint`` wrote, except the list, which each backend
+    rebuilds from ``stepper.list_reference`` itself."""
+    stepper.time = float(data["stepper.time"])
+    steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
+    stepper.counters = StepCounters(steps, pairs, collisions, removed)
+    stepper.neighbour_list.builds = int(data["stepper.list_builds"])
+    stepper.rheology.restore_state(_section(data, "rheology."))
+    for number, boundary in enumerate(stepper.boundaries):
+        boundary.restore_state(_section(data, f"boundary{number}."))
 
 
 def _section(data: dict, prefix: str) -> dict:
