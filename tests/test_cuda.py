@@ -29,11 +29,12 @@ if usable:
     from debrismps.run import build_stepper
     from debrismps.solver.simulation import Simulation
 
-# The device sums each particle's neighbours in the CPU's order with the CPU's per-particle
-# functions, so the two differ only where the compilers round differently (fused multiply-add
-# on the GPU, the scale factors computed on the host): about 1e-16 relative per operation.
-# Over a few steps such differences grow by the step's sensitivity, far from 1e-10; a wrong
-# index, pair or sign shows at 1e-3 or more.
+# The device sums each particle's neighbours with the CPU's per-particle functions, so the
+# two differ only where the compilers round differently (the CPU's vectorised loops add in
+# four partial sums, the GPU adds one pair at a time; fused multiply-add on the GPU; the scale
+# factors computed on the host): about 1e-16 relative per operation. Over a few steps such
+# differences grow by the step's sensitivity, far from 1e-10; a wrong index, pair or sign
+# shows at 1e-3 or more.
 RELATIVE = 1e-10
 
 
@@ -66,8 +67,13 @@ def by_id(state):
 def assert_same_state(cpu, gpu):
     a, b = by_id(cpu.state), by_id(gpu.state)
     np.testing.assert_array_equal(a["id"], b["id"])
+    # p = rho c^2 (n - n0)/n0 turns the round-off of n (1e-16 relative) into rho c^2 1e-16:
+    # at rest, where p itself is that small, only that scale is meaningful.
+    bulk_modulus = cpu.model.density * cpu.model.sound_speed ** 2
     for name in ("position", "velocity", "pressure", "number_density"):
         scale = max(float(np.abs(a[name]).max()), 1e-300)
+        if name == "pressure":
+            scale = max(scale, bulk_modulus)
         error = float(np.abs(a[name] - b[name]).max()) / scale
         assert error <= RELATIVE, f"{name}: relative difference {error:.2e}"
     assert math.isclose(cpu.time, gpu.time, rel_tol=1e-12)
@@ -144,9 +150,10 @@ def test_device_neighbour_list_equals_cpu(disordered):
     position, domain, kernel, _ = disordered
     kind = np.full(len(position), Kind.WALL_NOSLIP, dtype=np.int8)
     kind[position[:, 2] > 0.03] = Kind.FLUID  # fixed particles far below get no list
+    kind[(kind != Kind.FLUID) & (position[:, 0] < 0.03)] = Kind.WALL_SLIP  # listed last
     skin = 0.3 * kernel.d0
     cpu = NeighbourList(domain, kernel.re, skin)
-    cpu.build(position, moving=kind == Kind.FLUID)
+    cpu.build(position, moving=kind == Kind.FLUID, kind=kind)
     device = DeviceNeighbourList(domain, kernel.re, skin)
     device.build(cuda.to_device(position), cuda.to_device(kind))
     start, neighbours, active = device.host()

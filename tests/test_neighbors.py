@@ -24,6 +24,33 @@ def test_matches_brute_force(periodic, size):
     assert lists_as_sets(nl) == neighbour_sets(position, domain.period, cutoff)
 
 
+def test_slip_walls_come_last():
+    # Built with the kinds, every list holds the same pairs with the free-slip wall
+    # particles at its end, each group in search order; the kernels rely on it.
+    from debrismps.kinds import Kind
+    from debrismps.operators.wall_rules import slip_neighbours_from
+    rng = np.random.default_rng(6)
+    position = rng.uniform(0, 0.1, (600, 3))
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    kind = np.where(position[:, 1] < 0.03, Kind.WALL_SLIP, Kind.FLUID).astype(np.int8)
+    kind[position[:, 2] < 0.02] = Kind.WALL_NOSLIP
+    nl = NeighbourList(domain, re=0.02, skin=0.002)
+    nl.build(position)
+    plain = [nl.neighbours[nl.start[i]:nl.start[i + 1]].tolist() for i in range(600)]
+    nl.build(position, kind=kind)
+    tails = 0
+    for i in range(600):
+        first, last = nl.start[i], nl.start[i + 1]
+        listed = nl.neighbours[first:last].tolist()
+        split = slip_neighbours_from(kind, nl.neighbours, first, last)
+        assert listed == ([j for j in plain[i] if kind[j] != Kind.WALL_SLIP]
+                          + [j for j in plain[i] if kind[j] == Kind.WALL_SLIP])
+        assert all(kind[j] == Kind.WALL_SLIP for j in listed[split - first:])
+        assert all(kind[j] != Kind.WALL_SLIP for j in listed[:split - first])
+        tails += last - split
+    assert 0 < tails < nl.pair_count  # both groups present
+
+
 def test_sorting_keeps_the_pairs():
     rng = np.random.default_rng(4)
     position = rng.uniform(0, 0.1, (500, 3))
@@ -47,8 +74,53 @@ def test_rebuild_when_skin_may_be_closed():
     nl.build(position)
     assert not nl.needs_rebuild(position, advance=0.0)
     moved = position.copy()
+    # One particle moved by m, the others not: every particle lies within m/2 of (m/2, 0,
+    # 0), so a pair has closed by at most m, plus twice the coming step's advance.
     moved[7, 0] += 0.0009
-    assert not nl.needs_rebuild(moved, advance=0.0)  # 2 * 0.0009 < skin
-    assert nl.needs_rebuild(moved, advance=0.0012)  # 2 * (0.0009 + 0.0012) > skin
-    moved[7, 0] += 0.0015
-    assert nl.needs_rebuild(moved, advance=0.0)
+    assert not nl.needs_rebuild(moved, advance=0.0)  # 0.0009 < skin
+    assert not nl.needs_rebuild(moved, advance=0.0015)  # 0.0009 + 2 * 0.0015 < skin
+    assert nl.needs_rebuild(moved, advance=0.0016)  # 0.0009 + 2 * 0.0016 > skin
+    moved[7, 0] += 0.0030
+    assert not nl.needs_rebuild(moved, advance=0.0)  # 0.0039 < skin
+    moved[7, 0] += 0.0002
+    assert nl.needs_rebuild(moved, advance=0.0)  # 0.0041 > skin
+    # Two particles moved apart along z: the box of displacements spans both, and its
+    # half-diagonal bounds the pair's closure |d3 - d9| exactly.
+    moved = position.copy()
+    moved[3, 2] += 0.0015
+    moved[9, 2] -= 0.0015
+    assert not nl.needs_rebuild(moved, advance=0.0)  # 0.0030 < skin
+    moved[9, 2] -= 0.0011
+    assert nl.needs_rebuild(moved, advance=0.0)  # 0.0041 > skin
+
+
+def test_a_common_drift_does_not_close_the_skin():
+    # Fluid drifting as a whole past fixed walls: every particle lies within half the drift
+    # of the mean displacement, so the list lasts about twice as long as the rule "twice
+    # the largest displacement" allows, and it still holds every pair within re.
+    from oracle import neighbour_sets
+
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(8)
+    position = rng.uniform(0, 0.1, (800, 3))
+    kind = np.where(position[:, 2] < 0.02, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    fluid = kind == Kind.FLUID
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    re, skin = 0.012, 0.003
+    nl = NeighbourList(domain, re=re, skin=skin)
+    nl.build(position, moving=fluid, kind=kind)
+    listed = lists_as_sets(nl)
+    moved = position.copy()
+    step = np.array([2e-5, 0.0, 0.0])  # a drift, plus a jitter of up to 3 % of it per step
+    steps = 0
+    while True:
+        moved[fluid] += step + rng.uniform(-6e-7, 6e-7, (fluid.sum(), 3))
+        if nl.needs_rebuild(moved, advance=0.0, kind=kind):
+            break
+        steps += 1
+        # Every pair now within re must be in the list built at the start; the walls that
+        # got no list must still be out of reach of the fluid.
+        close = neighbour_sets(moved, domain.period, re)
+        assert all(close[i] <= listed[i] for i in np.flatnonzero(nl.active))
+        assert not any(fluid[list(close[i])].any() for i in np.flatnonzero(~nl.active))
+    assert steps > 1.8 * 0.5 * skin / step[0]  # the plain rule stops after skin / (2 * 2e-5)

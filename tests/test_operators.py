@@ -46,20 +46,22 @@ def test_laplacian(disordered):
                                        kernel.lam))
 
 
-def kinds_and_normals(position):
-    """Fluid above z = 0.02, no-slip below z = 0.01, slip walls (normal +x) in between."""
+def kinds_and_normals(position, nl):
+    """Fluid above z = 0.02, no-slip below z = 0.01, slip walls (normal +x) in between; the
+    list is rebuilt with the kinds, slip walls last, as the stepper builds it."""
     n = len(position)
     kind = np.full(n, Kind.FLUID, dtype=np.int8)
     kind[position[:, 2] < 0.02] = Kind.WALL_SLIP
     kind[position[:, 2] < 0.01] = Kind.WALL_NOSLIP
     normal = np.zeros((n, 3))
     normal[kind == Kind.WALL_SLIP] = [1.0, 0.0, 0.0]
+    nl.build(position, kind=kind)
     return kind, normal
 
 
 def test_velocity_gradient_with_walls(disordered):
     position, domain, kernel, nl = disordered
-    kind, normal = kinds_and_normals(position)
+    kind, normal = kinds_and_normals(position, nl)
     rng = np.random.default_rng(7)
     velocity = rng.normal(size=position.shape)
     velocity[kind == Kind.WALL_NOSLIP] = 0.0
@@ -72,7 +74,7 @@ def test_velocity_gradient_with_walls(disordered):
 
 def test_viscous_acceleration_with_walls(disordered):
     position, domain, kernel, nl = disordered
-    kind, normal = kinds_and_normals(position)
+    kind, normal = kinds_and_normals(position, nl)
     velocity = np.random.default_rng(8).normal(size=position.shape)
     velocity[kind != Kind.FLUID] = 0.0
     out = np.zeros((len(position), 3))
@@ -87,7 +89,7 @@ def test_viscous_acceleration_with_walls(disordered):
 @pytest.mark.parametrize("form", list(DIV_FORMS))
 def test_tensor_divergence_with_walls(disordered, form):
     position, domain, kernel, nl = disordered
-    kind, normal = kinds_and_normals(position)
+    kind, normal = kinds_and_normals(position, nl)
     normal[kind == Kind.WALL_SLIP] = [0.6, 0.0, 0.8]  # an oblique wall: every term of R tau R
     tensor = np.random.default_rng(9).normal(size=(len(position), 3, 3))
     out = np.empty((len(position), 3))

@@ -66,7 +66,7 @@ def test_capped_shear_rate_against_oracle(disordered, cap):
     # gives it, limited to +-cap with every use counted; particles not targeted keep 0.
     from test_operators import kinds_and_normals
     position, domain, kernel, nl = disordered
-    kind, normal = kinds_and_normals(position)
+    kind, normal = kinds_and_normals(position, nl)
     velocity = np.random.default_rng(12).normal(size=position.shape)
     velocity[kind == Kind.WALL_NOSLIP] = 0.0
     targets = np.flatnonzero(kind != Kind.WALL_SLIP)
@@ -90,7 +90,7 @@ def test_capped_shear_rate_against_oracle(disordered, cap):
 def test_acceleration_against_oracle(disordered, sign, shear):
     from test_operators import kinds_and_normals
     position, domain, kernel, nl = disordered
-    kind, normal = kinds_and_normals(position)
+    kind, normal = kinds_and_normals(position, nl)
     normal[kind == Kind.WALL_SLIP] = [0.0, 0.6, 0.8]
     rng = np.random.default_rng(11)
     n = len(position)

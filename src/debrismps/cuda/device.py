@@ -18,7 +18,7 @@ import numba
 from numba import cuda
 
 from ..case import CaseError
-from ..operators.pair import rint
+from ..operators.pair import lesser, rint
 
 SIMULATED = bool(numba.config.ENABLE_CUDASIM)
 
@@ -66,6 +66,10 @@ if not SIMULATED:
     @overload(rint, target="cuda")
     def _rint_cuda(x):
         return lambda x: libdevice.rint(x)
+
+    @overload(lesser, target="cuda")
+    def _lesser_cuda(a, b):
+        return lambda a, b: min(a, b)
 
 
 def shared(function):

@@ -18,7 +18,7 @@ from numba import cuda, float64
 from ..boundaries.inflow import release_at
 from ..boundaries.outflow import retire_at
 from ..kinds import FLUID, REMOVED
-from ..neighbors import displacement2_at
+from ..neighbors import displacement_at
 from ..operators.laplacian import viscous_acceleration_at
 from ..rheology.tsubaki import capped_shear_rate_at, is_stressed_at, tsubaki_acceleration_at
 from ..solver.passes import (
@@ -38,13 +38,15 @@ CAPPED = 4  # shear-rate cap uses (Tsubaki)
 COLLISIONS = 5  # collisions that changed a velocity
 RELEASED = 6  # inlet particles released into the flow at the inflow plane in this step
 RETIRED = 7  # fluid particles retired at the outflow in this step
-SUMMARY_SIZE = 8
+MOVED_LOW = 8  # 8, 9, 10: minus the lowest displacement per axis since the list was built
+MOVED_HIGH = 11  # 11, 12, 13: the highest (the box of displacements holds 0, as on the CPU)
+SUMMARY_SIZE = 14
 
 _predict_at = shared(predict_at)
 _collide_and_compress_at = shared(collide_and_compress_at)
 _correct_at = shared(correct_at)
 _fluid_speed2_at = shared(fluid_speed2_at)
-_displacement2_at = shared(displacement2_at)
+_displacement_at = shared(displacement_at)
 _viscous_acceleration_at = shared(viscous_acceleration_at)
 _capped_shear_rate_at = shared(capped_shear_rate_at)
 _is_stressed_at = shared(is_stressed_at)
@@ -54,10 +56,10 @@ _release_at = shared(release_at)
 
 
 @cuda.jit(device=True)
-def _block_max_and_sum(top, total, largest, summand):
-    """(largest of ``largest``, sum of ``summand``) over the block's threads, in one tree:
-    ``top`` and ``total`` are shared arrays of THREADS entries. Every thread of the block
-    must call it."""
+def _block_max_and_sum(top, total, largest, summand, add=True):
+    """(largest of ``largest``, sum of ``summand``; without ``add`` its largest) over the
+    block's threads, in one tree: ``top`` and ``total`` are shared arrays of THREADS entries.
+    Every thread of the block must call it."""
     t = cuda.threadIdx.x
     top[t] = largest
     total[t] = summand
@@ -66,7 +68,7 @@ def _block_max_and_sum(top, total, largest, summand):
     while half > 0:
         if t < half:
             top[t] = max(top[t], top[t + half])
-            total[t] += total[t + half]
+            total[t] = total[t] + total[t + half] if add else max(total[t], total[t + half])
         cuda.syncthreads()
         half //= 2
     return top[0], total[0]
@@ -196,13 +198,14 @@ def measure(position, reference, velocity, kind, collisions, period, summary):
     hit_sum = cuda.shared.array(THREADS, float64)
     i = cuda.grid(1)
     speed2 = 0.0
-    moved2 = 0.0
     hits = 0.0
+    d0, d1, d2 = 0.0, 0.0, 0.0
     if i < position.shape[0]:
         speed2 = _fluid_speed2_at(velocity, kind, i)
         if kind[i] != REMOVED:
-            moved2 = _displacement2_at(position, reference, period, i)
+            d0, d1, d2 = _displacement_at(position, reference, period, i)
         hits = float(collisions[i])
+    moved2 = d0 * d0 + d1 * d1 + d2 * d2
     block_top_speed, block_speed_sum = _block_max_and_sum(top_speed, speed_sum, speed2, speed2)
     block_top_moved, block_hits = _block_max_and_sum(top_moved, hit_sum, moved2, hits)
     if cuda.threadIdx.x == 0:
@@ -210,6 +213,11 @@ def measure(position, reference, velocity, kind, collisions, period, summary):
         cuda.atomic.add(summary, SPEED2_SUM, block_speed_sum)
         cuda.atomic.max(summary, MAX_MOVED2, block_top_moved)
         cuda.atomic.add(summary, COLLISIONS, block_hits)
+    for axis, d in enumerate((d0, d1, d2)):  # the box of displacements, for the skin rule
+        low, high = _block_max_and_sum(top_moved, hit_sum, -d, d, False)
+        if cuda.threadIdx.x == 0:
+            cuda.atomic.max(summary, MOVED_LOW + axis, low)
+            cuda.atomic.max(summary, MOVED_HIGH + axis, high)
 
 
 @cuda.jit

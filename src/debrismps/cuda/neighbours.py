@@ -10,7 +10,8 @@ so the list holds the same pairs, in the same order, as the CPU's. One build:
    then the reached fixed particles count theirs;
 3. prefix sum of the counts: ``start`` (compressed rows, as on the CPU);
 4. fill pass into a scratch list with one spare slot per particle (the search writes one
-   candidate past the last neighbour), then a copy into the packed list.
+   candidate past the last neighbour), then a copy into the packed list, free-slip wall
+   particles last in each list (``pack_slip_last``, as the CPU's fill).
 
 The host reads back one number per build, the pair count, to size the list.
 """
@@ -22,13 +23,14 @@ from numba import cuda
 
 from ..domain import Domain
 from ..kinds import FLUID, INLET, REMOVED
-from ..neighbors import COUNT, FILL, MARK, CellGrid, cell_of, scan_cells_at
+from ..neighbors import COUNT, FILL, MARK, CellGrid, cell_of, pack_slip_last, scan_cells_at
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill
 
 _cell_of = shared(cell_of)
 _scan_cells_at = shared(scan_cells_at)
+_pack_slip_last = shared(pack_slip_last)
 
 
 @cuda.jit
@@ -91,12 +93,11 @@ def _fill(position, cell, cell_start, by_cell, cell_position, shape, offsets, of
 
 
 @cuda.jit
-def _pack(start, scratch, neighbours):
+def _pack(kind, start, scratch, neighbours):
     i = cuda.grid(1)
     if i < start.shape[0] - 1:
         first = start[i]
-        for k in range(start[i + 1] - first):
-            neighbours[first + k] = scratch[first + i + k]
+        _pack_slip_last(kind, scratch, first + i, start[i + 1] - first, neighbours, first)
 
 
 @cuda.jit
@@ -171,7 +172,7 @@ class DeviceNeighbourList:
         _fill[grid, threads](position, self.cell, cell_start, by_cell, self.cell_position, shape,
                              offsets, offset_count, self._period, self.cutoff * self.cutoff,
                              self.start, self.active, self._no_marks, self._scratch)
-        _pack[grid, threads](self.start, self._scratch, self.neighbours)
+        _pack[grid, threads](kind, self.start, self._scratch, self.neighbours)
         _copy_rows[grid, threads](position, self.reference)
         self.pair_count = pairs
         self.builds += 1

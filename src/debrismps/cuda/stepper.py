@@ -21,6 +21,7 @@ from ..boundaries.outflow import Outflow, parking_offset
 from ..case import CaseError
 from ..domain import Domain
 from ..kinds import Kind
+from ..neighbors import skin_may_close, spread_of_displacements
 from ..operators.gradient import FORMS
 from ..operators.kernel import DIMENSIONS, KernelConstants
 from ..rheology import Newtonian, Rheology, Tsubaki
@@ -272,8 +273,11 @@ class CudaExplicitMPS:
         return self.limits(max_speed, self.rheology.max_kinematic_viscosity())
 
     def _needs_rebuild(self, advance: float) -> bool:
-        moved = float(np.sqrt(self._summary_host[kernels.MAX_MOVED2]))
-        return 2.0 * (moved + advance) >= self.neighbour_list.skin
+        s = self._summary_host
+        spread = spread_of_displacements(
+            np.sqrt(s[kernels.MAX_MOVED2]), -s[kernels.MOVED_LOW:kernels.MOVED_LOW + 3],
+            s[kernels.MOVED_HIGH:kernels.MOVED_HIGH + 3])
+        return skin_may_close(spread, advance, self.neighbour_list.skin)
 
     # --- the step ---------------------------------------------------------------------------
 

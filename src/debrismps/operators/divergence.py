@@ -9,7 +9,7 @@ stress of particle i (``wall_rules``).
 from numba import njit, prange
 
 from .kernel import DIMENSIONS
-from .pair import weighted_pair
+from .pair import gradient_pair
 from .wall_rules import neighbour_stress
 
 DIFFERENCE = 0
@@ -25,10 +25,7 @@ def divergence_at(position, tensor, kind, normal, start, neighbours, re, n0, per
     d2_ = 0.0
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if r2 == 0.0:  # coincident: no direction (never in a sane run)
-            continue
-        f = w / r2
+        dx, dy, dz, _, _, f = gradient_pair(position, i, j, period, re)
         for a in range(3):
             t0 = neighbour_stress(tensor, kind, normal, i, j, a, 0) + sign * tensor[i, a, 0]
             t1 = neighbour_stress(tensor, kind, normal, i, j, a, 1) + sign * tensor[i, a, 1]

@@ -14,7 +14,7 @@ lattice; it is what the operator checks use.
 from numba import njit, prange
 
 from .kernel import DIMENSIONS
-from .pair import weighted_pair
+from .pair import gradient_pair, lesser
 
 DIFFERENCE = 0
 MIN_PRESSURE = 1
@@ -43,10 +43,7 @@ def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
     ez = 0.0
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if r2 == 0.0:  # coincident: no direction (never in a sane run)
-            continue
-        f = w / r2
+        dx, dy, dz, r2, _, f = gradient_pair(position, i, j, period, re)
         phi = field[j]
         gx += phi * f * dx
         gy += phi * f * dy
@@ -54,8 +51,9 @@ def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
         ex += f * dx
         ey += f * dy
         ez += f * dz
-        # A select, not a branch: whether a listed pair lies within re is unpredictable.
-        lowest = min(lowest, phi if r2 < re2 else lowest)
+        # A select, not a branch: whether a listed pair lies within re is unpredictable. A
+        # pair beyond re offers phi_i, which the minimum already holds.
+        lowest = lesser(lowest, phi if r2 < re2 else field[i])
     if form == MIN_PRESSURE:
         shift = -lowest
     elif form == SUM:

@@ -5,7 +5,7 @@ from numba import njit, prange
 
 from .kernel import DIMENSIONS, weight
 from .pair import pair_vector, weighted_pair
-from .wall_rules import neighbour_velocity
+from .wall_rules import mirrored_velocity, slip_neighbours_from
 
 
 @njit(parallel=True, fastmath=True, cache=True)
@@ -22,24 +22,45 @@ def laplacian_scalar(position, field, start, neighbours, re, n0, lam, period, ou
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                            scale, i):
-    """scale * sum_j (u_j - u_i) w_ij at particle i, walls entering through their velocity
-    rule; with scale = nu 2 Ds/(lambda n0) it is nu <lap u>_i."""
+def velocity_difference_sum(position, velocity, normal, neighbours, first, last, re, period,
+                            mirrored, i):
+    """sum_j (u_j - u_i) w_ij over ``neighbours[first:last]``; with ``mirrored`` they are
+    free-slip wall particles, which show i its mirrored velocity."""
     ax = 0.0
     ay = 0.0
     az = 0.0
     ux = velocity[i, 0]
     uy = velocity[i, 1]
     uz = velocity[i, 2]
-    for k in range(start[i], start[i + 1]):
+    for k in range(first, last):
         j = neighbours[k]
         w = weighted_pair(position, i, j, period, re)[4]
-        vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
+        if mirrored:
+            vx, vy, vz = mirrored_velocity(velocity, normal, i, j)
+        else:
+            vx = velocity[j, 0]
+            vy = velocity[j, 1]
+            vz = velocity[j, 2]
         ax += (vx - ux) * w
         ay += (vy - uy) * w
         az += (vz - uz) * w
-    return scale * ax, scale * ay, scale * az
+    return ax, ay, az
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                            scale, i):
+    """scale * sum_j (u_j - u_i) w_ij at particle i, walls entering through their velocity
+    rule; with scale = nu 2 Ds/(lambda n0) it is nu <lap u>_i. The list must hold free-slip
+    wall neighbours last (``wall_rules.slip_neighbours_from``)."""
+    first = start[i]
+    last = start[i + 1]
+    split = slip_neighbours_from(kind, neighbours, first, last)
+    ax, ay, az = velocity_difference_sum(position, velocity, normal, neighbours, first, split,
+                                         re, period, False, i)
+    bx, by, bz = velocity_difference_sum(position, velocity, normal, neighbours, split, last,
+                                         re, period, True, i)
+    return scale * (ax + bx), scale * (ay + by), scale * (az + bz)
 
 
 @njit(parallel=True, fastmath=True, cache=True)

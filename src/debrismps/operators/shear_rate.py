@@ -7,27 +7,40 @@ which it equals), so computing it alone saves most of the work of the full tenso
 from numba import njit, prange
 
 from .kernel import DIMENSIONS
-from .pair import weighted_pair
-from .wall_rules import neighbour_velocity
+from .pair import gradient_pair
+from .wall_rules import mirrored_velocity, slip_neighbours_from
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def shear_rate_sum(position, velocity, normal, neighbours, first, last, re, period, mirrored,
+                   i):
+    """sum_j (u_jx - u_ix) z_ij/|r_ij|^2 w_ij over ``neighbours[first:last]``; with
+    ``mirrored`` they are free-slip wall particles, which show i its mirrored velocity."""
+    total = 0.0
+    ux = velocity[i, 0]
+    for k in range(first, last):
+        j = neighbours[k]
+        _, _, dz, _, _, f = gradient_pair(position, i, j, period, re)
+        vx = mirrored_velocity(velocity, normal, i, j)[0] if mirrored else velocity[j, 0]
+        total += (vx - ux) * dz * f
+    return total
 
 
 @njit(inline="always", fastmath=True, cache=True)
 def shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period, scale, i):
     """scale * sum_j (u_jx - u_ix) z_ij/|r_ij|^2 w_ij; with scale = Ds/n0 it is (du_x/dz)_i.
+    The list must hold free-slip wall neighbours last (``wall_rules.slip_neighbours_from``).
 
     The caller passes the scale: computed here, next to the sum, fastmath may fold the
     division into it and change the last bit of the result.
     """
-    total = 0.0
-    ux = velocity[i, 0]
-    for k in range(start[i], start[i + 1]):
-        j = neighbours[k]
-        _, _, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if r2 == 0.0:  # coincident: no direction (never in a sane run)
-            continue
-        vx, _, _ = neighbour_velocity(velocity, kind, normal, i, j)
-        total += (vx - ux) * dz * w / r2
-    return scale * total
+    first = start[i]
+    last = start[i + 1]
+    split = slip_neighbours_from(kind, neighbours, first, last)
+    return scale * (shear_rate_sum(position, velocity, normal, neighbours, first, split, re,
+                                   period, False, i)
+                    + shear_rate_sum(position, velocity, normal, neighbours, split, last, re,
+                                     period, True, i))
 
 
 @njit(parallel=True, fastmath=True, cache=True)

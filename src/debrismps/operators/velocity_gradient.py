@@ -7,7 +7,7 @@ rate du_x/dz is ``out[i, 0, 2]``. Walls enter through their velocity rule (METHO
 from numba import njit, prange
 
 from .kernel import DIMENSIONS
-from .pair import weighted_pair
+from .pair import gradient_pair
 from .wall_rules import neighbour_velocity
 
 
@@ -20,11 +20,9 @@ def velocity_gradient(position, velocity, kind, normal, start, neighbours, re, n
                 out[i, a, b] = 0.0
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
-            dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-            if r2 == 0.0:  # coincident: no direction (never in a sane run)
-                continue
+            dx, dy, dz, _, _, f = gradient_pair(position, i, j, period, re)
             vx, vy, vz = neighbour_velocity(velocity, kind, normal, i, j)
-            f = scale * w / r2
+            f *= scale
             du0 = vx - velocity[i, 0]
             du1 = vy - velocity[i, 1]
             du2 = vz - velocity[i, 2]

@@ -28,11 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from ..kinds import FLUID, WALL_NOSLIP, WALL_SLIP
+from ..kinds import FLUID, WALL_NOSLIP
 from ..operators.kernel import DIMENSIONS
-from ..operators.pair import weighted_pair
+from ..operators.pair import gradient_pair
 from ..operators.shear_rate import shear_rate_at
-from ..operators.wall_rules import neighbour_velocity
+from ..operators.wall_rules import mirrored_velocity, slip_neighbours_from
 from ..state import ParticleState
 from .base import Neighbourhood, Rheology
 
@@ -166,13 +166,11 @@ def mirrored_stress_dot(t_xx, t_xz, t_zz, n0, n1, n2, dx, dy, dz):
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                            rate, coefficients, form_sign, divergence_scale, laplacian_scale, i):
-    """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i, in one
-    neighbour loop: the MPS tensor divergence with tau_ij = tau_j + form_sign tau_i, and the
-    compact variable-viscosity Laplacian (nu_ij: mean of two fluid particles, the fluid
-    particle's own against a wall). Stress and viscosity follow from each particle's shear
-    rate (``stress_components``): one number read per neighbour."""
+def tsubaki_sums(position, velocity, kind, normal, neighbours, first, last, re, period, rate,
+                 coefficients, form_sign, mirrored, i):
+    """The stress-divergence and Laplacian sums of ``tsubaki_acceleration_at`` over
+    ``neighbours[first:last]``; with ``mirrored`` they are free-slip wall particles, which
+    show i its own stress and velocity mirrored (``wall_rules``) and take its viscosity."""
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
@@ -184,35 +182,55 @@ def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
     u0 = velocity[i, 0]
     u1 = velocity[i, 1]
     u2 = velocity[i, 2]
-    for k in range(start[i], start[i + 1]):
+    for k in range(first, last):
         j = neighbours[k]
-        dx, dy, dz, r2, w = weighted_pair(position, i, j, period, re)
-        if r2 == 0.0:  # coincident: no direction (never in a sane run)
-            continue
-        own0 = own_xx * dx + own_xz * dz
-        own2 = own_xz * dx + own_zz * dz
-        if kind[j] == WALL_SLIP:
+        dx, dy, dz, _, w, f = gradient_pair(position, i, j, period, re)
+        if mirrored:
             c0, c1, c2 = mirrored_stress_dot(own_xx, own_xz, own_zz, normal[j, 0],
                                              normal[j, 1], normal[j, 2], dx, dy, dz)
             nu = own_nu
+            ux, uy, uz = mirrored_velocity(velocity, normal, i, j)
         else:
-            t_xx, t_xz, t_zz = stress_components(rate[j], coefficients)
+            g = rate[j]
+            t_xx, t_xz, t_zz = stress_components(g, coefficients)
             c0 = t_xx * dx + t_xz * dz
             c1 = 0.0
             c2 = t_xz * dx + t_zz * dz
-            nu = 0.5 * (own_nu + viscosity_of(rate[j], coefficients)) if kind[j] == FLUID \
-                else own_nu
-        f = w / r2
-        s0 += f * (c0 + form_sign * own0)
+            # A select, not a branch, so that the loop vectorises (``operators.pair``).
+            nu = 0.5 * (own_nu + viscosity_of(g, coefficients)) if kind[j] == FLUID else own_nu
+            ux = velocity[j, 0]
+            uy = velocity[j, 1]
+            uz = velocity[j, 2]
+        s0 += f * (c0 + form_sign * (own_xx * dx + own_xz * dz))
         s1 += f * c1
-        s2 += f * (c2 + form_sign * own2)
-        ux, uy, uz = neighbour_velocity(velocity, kind, normal, i, j)
+        s2 += f * (c2 + form_sign * (own_xz * dx + own_zz * dz))
         v0 += nu * (ux - u0) * w
         v1 += nu * (uy - u1) * w
         v2 += nu * (uz - u2) * w
-    return (divergence_scale * s0 + laplacian_scale * v0,
-            divergence_scale * s1 + laplacian_scale * v1,
-            divergence_scale * s2 + laplacian_scale * v2)
+    return s0, s1, s2, v0, v1, v2
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                            rate, coefficients, form_sign, divergence_scale, laplacian_scale, i):
+    """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i: the MPS
+    tensor divergence with tau_ij = tau_j + form_sign tau_i, and the compact variable-viscosity
+    Laplacian (nu_ij: mean of two fluid particles, the fluid particle's own against a wall),
+    both in one loop over the neighbours (``tsubaki_sums``) and one over the free-slip wall
+    neighbours, which the list holds last. Stress and viscosity follow from each particle's
+    shear rate (``stress_components``): one number read per neighbour."""
+    first = start[i]
+    last = start[i + 1]
+    split = slip_neighbours_from(kind, neighbours, first, last)
+    a0, a1, a2, b0, b1, b2 = tsubaki_sums(position, velocity, kind, normal, neighbours, first,
+                                          split, re, period, rate, coefficients, form_sign,
+                                          False, i)
+    c0, c1, c2, d0, d1, d2 = tsubaki_sums(position, velocity, kind, normal, neighbours, split,
+                                          last, re, period, rate, coefficients, form_sign,
+                                          True, i)
+    return (divergence_scale * (a0 + c0) + laplacian_scale * (b0 + d0),
+            divergence_scale * (a1 + c1) + laplacian_scale * (b1 + d1),
+            divergence_scale * (a2 + c2) + laplacian_scale * (b2 + d2))
 
 
 @njit(parallel=True, fastmath=True, cache=True)

@@ -14,7 +14,7 @@ from ..equation_of_state import pressure_from_number_density
 from ..kinds import FLUID, INLET
 from ..operators.gradient import gradient_at
 from ..operators.kernel import weight
-from ..operators.pair import pair_vector
+from ..operators.pair import lesser, pair_vector
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -53,29 +53,34 @@ def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0,
     its number density and pressure at x*; adds how many collisions changed it to
     ``collisions[slot]``.
 
-    The count is kept in the array, not in a local: a local counter lets the compiler
-    reorder the density sum, and the CPU result would no longer be the same to the bit.
+    The density loop also finds the nearest neighbour; only a fluid particle with one
+    closer than the collision distance (a few in ten thousand) runs the collision loop.
+    Kept apart, the density loop vectorises (``operators.pair``).
     """
     total = 0.0
-    fluid = kind[i] == FLUID
+    nearest2 = limit2
+    for k in range(start[i], start[i + 1]):
+        _, _, _, r2 = pair_vector(position, i, neighbours[k], period)
+        total += weight(math.sqrt(r2), re)  # math.sqrt: the GPU target has no np.sqrt
+        nearest2 = lesser(nearest2, r2)
     ux = velocity[i, 0]
     uy = velocity[i, 1]
     uz = velocity[i, 2]
     cx = 0.0
     cy = 0.0
     cz = 0.0
-    for k in range(start[i], start[i + 1]):
-        j = neighbours[k]
-        dx, dy, dz, r2 = pair_vector(position, i, j, period)
-        total += weight(math.sqrt(r2), re)  # math.sqrt: the GPU target has no np.sqrt
-        if fluid and r2 < limit2:
-            ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
-                                           velocity[j, 2], dx, dy, dz, r2, restitution)
-            if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                collisions[slot] += 1
-            cx += ex
-            cy += ey
-            cz += ez
+    if kind[i] == FLUID and nearest2 < limit2:
+        for k in range(start[i], start[i + 1]):
+            j = neighbours[k]
+            dx, dy, dz, r2 = pair_vector(position, i, j, period)
+            if r2 < limit2:
+                ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
+                                               velocity[j, 2], dx, dy, dz, r2, restitution)
+                if ex != 0.0 or ey != 0.0 or ez != 0.0:
+                    collisions[slot] += 1
+                cx += ex
+                cy += ey
+                cz += ez
     velocity_out[i, 0] = ux + cx
     velocity_out[i, 1] = uy + cy
     velocity_out[i, 2] = uz + cz

@@ -90,7 +90,7 @@ class ExplicitMPS:
         self.domain.wrap(state.position)
         state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
         moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
-        self.neighbour_list.build(state.position, moving=moving)
+        self.neighbour_list.build(state.position, moving=moving, kind=state.kind)
         self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
         self.listed = np.flatnonzero(self.neighbour_list.active)
         idle = ~self.neighbour_list.active  # beyond reach of the flow: in no sum until a rebuild
@@ -205,7 +205,7 @@ class ExplicitMPS:
         # Removed particles were fluid when the list was built (a rebuild drops them).
         moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
         self.neighbour_list.build(np.ascontiguousarray(data["stepper.list_reference"]),
-                                  moving=moving)
+                                  moving=moving, kind=kind)
         self.fluid = np.flatnonzero(kind == Kind.FLUID)
         self.listed = np.flatnonzero(self.neighbour_list.active)
         self._allocate()
