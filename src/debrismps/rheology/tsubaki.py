@@ -119,7 +119,7 @@ def stressed_particles(kind, start, neighbours):
     return np.flatnonzero(keep)
 
 
-@njit(inline="always", fastmath=True, cache=True)
+@njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
 def capped_shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
                          rate_scale, gamma_dot_max, rate, i):
     """Write particle i's shear rate du_x/dz, limited to +-gamma_dot_max, into ``rate``;
@@ -210,7 +210,7 @@ def tsubaki_sums(position, velocity, kind, normal, neighbours, first, last, re, 
     return s0, s1, s2, v0, v1, v2
 
 
-@njit(inline="always", fastmath=True, cache=True)
+@njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
 def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
                             rate, coefficients, form_sign, divergence_scale, laplacian_scale, i):
     """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i: the MPS

@@ -45,7 +45,7 @@ def predict(position, velocity, kind, acceleration, body_force, dt, position_out
                    velocity_out, i)
 
 
-@njit(inline="always", fastmath=True, cache=True)
+@njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
 def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0, period, limit2,
                             restitution, density, sound_speed, velocity_out, number_density,
                             pressure, collisions, slot, i):
@@ -143,13 +143,13 @@ def fluid_speed2_at(velocity, kind, i):
     return s if math.isfinite(s) else math.inf  # math: the GPU target has no np.isfinite
 
 
-@njit(parallel=True, cache=True)  # no fastmath: it must see NaN and infinity
-def fluid_speed_stats(velocity, kind):
+@njit(cache=True)  # no fastmath: it must see NaN and infinity; one light pass per step,
+def fluid_speed_stats(velocity, kind):  # which a parallel loop would cost more to compile
     """Largest fluid speed and the sum of |u|^2 over fluid particles (inf if any is not finite)."""
-    n = velocity.shape[0]
-    speed2 = np.zeros(n)
-    for i in prange(n):
-        speed2[i] = fluid_speed2_at(velocity, kind, i)
-    if n == 0:
-        return 0.0, 0.0
-    return np.sqrt(speed2.max()), speed2.sum()
+    largest = 0.0
+    total = 0.0
+    for i in range(velocity.shape[0]):
+        speed2 = fluid_speed2_at(velocity, kind, i)
+        largest = max(largest, speed2)
+        total += speed2
+    return math.sqrt(largest), total

@@ -130,9 +130,9 @@ class ExplicitMPS:
     def step(self, dt: float | None = None) -> float:
         clock = time.perf_counter
         seconds = self.counters.phase_seconds
-        if dt is None:
-            dt = self.next_dt()
         max_speed, _ = self.speed_stats()
+        if dt is None:
+            dt = self.limits(max_speed, self.rheology.max_kinematic_viscosity())
 
         t0 = clock()
         if self.neighbour_list.needs_rebuild(self.state.position, 2.0 * dt * max_speed,
