@@ -23,35 +23,23 @@ def slip_neighbours_from(kind, neighbours, first, last):
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def slip_normal(kind, normal, j):
-    """Neighbour j's wall normal if it is a free-slip wall particle, else (0, 0, 0)."""
-    slip = kind[j] == WALL_SLIP
-    return (normal[j, 0] if slip else 0.0, normal[j, 1] if slip else 0.0,
-            normal[j, 2] if slip else 0.0)
-
-
-@njit(inline="always", fastmath=True, cache=True)
-def reflected_velocity(velocity, i, nx, ny, nz):
-    """R u_i = u_i - 2 (u_i . n) n."""
+def mirrored_velocity(velocity, normal, i, j):
+    """R u_i = u_i - 2 (u_i . n) n, the velocity free-slip wall particle j shows particle i."""
+    nx = normal[j, 0]
+    ny = normal[j, 1]
+    nz = normal[j, 2]
     un = velocity[i, 0] * nx + velocity[i, 1] * ny + velocity[i, 2] * nz
     return (velocity[i, 0] - 2.0 * un * nx, velocity[i, 1] - 2.0 * un * ny,
             velocity[i, 2] - 2.0 * un * nz)
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def mirrored_velocity(velocity, normal, i, j):
-    """The velocity free-slip wall particle j shows particle i."""
-    return reflected_velocity(velocity, i, normal[j, 0], normal[j, 1], normal[j, 2])
-
-
-@njit(inline="always", fastmath=True, cache=True)
 def neighbour_velocity(velocity, kind, normal, i, j):
-    # Selects, not a branch, so that the pair loops vectorise (``operators.pair``).
-    slip = kind[j] == WALL_SLIP
-    nx, ny, nz = slip_normal(kind, normal, j)
-    mx, my, mz = reflected_velocity(velocity, i, nx, ny, nz)
-    return (mx if slip else velocity[j, 0], my if slip else velocity[j, 1],
-            mz if slip else velocity[j, 2])
+    """The velocity neighbour j shows particle i, whatever its kind (the hot kernels take the
+    free-slip walls in a loop of their own instead)."""
+    if kind[j] == WALL_SLIP:
+        return mirrored_velocity(velocity, normal, i, j)
+    return velocity[j, 0], velocity[j, 1], velocity[j, 2]
 
 
 @njit(inline="always", fastmath=True, cache=True)

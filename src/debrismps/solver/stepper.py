@@ -122,7 +122,9 @@ class ExplicitMPS:
         return fluid_speed_stats(self.state.velocity, self.state.kind)
 
     def next_dt(self) -> float:
-        max_speed, _ = self.speed_stats()
+        return self._dt_for(self.speed_stats()[0])
+
+    def _dt_for(self, max_speed: float) -> float:
         return self.limits(max_speed, self.rheology.max_kinematic_viscosity())
 
     # --- the step ---------------------------------------------------------------------------
@@ -132,7 +134,7 @@ class ExplicitMPS:
         seconds = self.counters.phase_seconds
         max_speed, _ = self.speed_stats()
         if dt is None:
-            dt = self.limits(max_speed, self.rheology.max_kinematic_viscosity())
+            dt = self._dt_for(max_speed)
 
         t0 = clock()
         if self.neighbour_list.needs_rebuild(self.state.position, 2.0 * dt * max_speed,
