@@ -39,9 +39,15 @@ def neighbour_sets(position, period, cutoff):
     return [set(np.flatnonzero((r[i] < cutoff) & (np.arange(n) != i)).tolist()) for i in range(n)]
 
 
-def gradient(position, field, period, re, n0, form="difference"):
+def gradient(position, field, period, re, n0, form="difference", normal=None):
+    """With ``normal`` (unit for wall particles, 0 for others) a wall neighbour j enters with
+    r_ij replaced by (r_ij . n_j) n_j."""
     d, r, w = weights(position, period, re)
     r2 = np.where(r > 0, r**2, 1.0)
+    if normal is not None:
+        is_wall = np.linalg.norm(normal, axis=1) > 0.5
+        along = np.einsum("ijk,jk->ij", d, normal)[..., None] * normal[None, :, :]
+        d = np.where(is_wall[None, :, None], along, d)
     phi_i = field[:, None]
     phi_j = field[None, :]
     hat = np.minimum(field, np.where(w > 0, phi_j, np.inf).min(axis=1))[:, None]

@@ -26,14 +26,32 @@ def test_number_density(disordered):
     assert close(out, oracle.number_density(position, domain.period, kernel.re))
 
 
+def wall_normals_for(position):
+    """Unit normals for the particles of the lowest layer (a stand-in bed), 0 elsewhere; some
+    tilted, so that the projection is tested off the axes too."""
+    normal = np.zeros_like(position)
+    bed = position[:, 2] < 0.01
+    tilt = np.stack([0.3 * np.sin(position[:, 0] * 50), 0.2 * np.cos(position[:, 1] * 70),
+                     np.ones(len(position))], axis=1)
+    normal[bed] = tilt[bed] / np.linalg.norm(tilt[bed], axis=1)[:, None]
+    return normal
+
+
+@pytest.mark.parametrize("along_wall_normals", [False, True])
 @pytest.mark.parametrize("form", list(FORMS))
-def test_gradient_forms(disordered, form):
+def test_gradient_forms(disordered, form, along_wall_normals):
     position, domain, kernel, nl = disordered
     field = np.sin(40 * position[:, 0]) + position[:, 2] ** 2 * 50
+    normal = wall_normals_for(position)
     out = np.empty((len(position), 3))
-    gradient(position, field, nl.start, nl.neighbours, kernel.re, kernel.n0, domain.period,
-             FORMS[form], out)
-    assert close(out, oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form))
+    gradient(position, field, normal, nl.start, nl.neighbours, kernel.re, kernel.n0,
+             domain.period, FORMS[form], along_wall_normals, out)
+    expected = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form,
+                               normal if along_wall_normals else None)
+    assert close(out, expected)
+    if along_wall_normals:  # the projection changed something, so the check above can fail
+        plain = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form)
+        assert not close(out, plain)
 
 
 def test_laplacian(disordered):

@@ -8,7 +8,8 @@ import pytest
 
 from debrismps.analysis.reproduction import (
     DRY, NOT_REACHED, NOT_STEADY, PAPER_FINDINGS, case_metrics, front_at, judge_findings,
-    near_bed_velocity, steady_after, surface_velocity, write_reproduction)
+    near_bed_velocity, near_bed_velocity_at_wall, steady_after, surface_velocity,
+    write_reproduction)
 from debrismps.io.files import write_json
 from debrismps.plots import plot_planview
 
@@ -118,6 +119,15 @@ def test_near_bed_velocity_is_the_lowest_layer():
     assert near_bed_velocity([]) is None
 
 
+def test_near_bed_velocity_at_the_wall_extrapolates_to_the_no_slip_plane():
+    # Layers at 5 and 15 mm (d0 = 10 mm); the no-slip plane at z = -5 mm. A linear profile
+    # through 0 there gives 0; a flat one its value; one layer is not enough.
+    z = [0.005, 0.015, 0.025]
+    assert near_bed_velocity_at_wall(z, [1.0, 2.0, 3.0]) == pytest.approx(0.0, abs=1e-12)
+    assert near_bed_velocity_at_wall(z, [2.5, 2.5, 2.6]) == pytest.approx(2.5)
+    assert near_bed_velocity_at_wall([0.005], [1.0]) is None
+
+
 def test_front_interpolation():
     times, fronts = [0.0, 0.4, 0.6], [float("nan"), 0.5, 0.9]
     assert front_at(times, fronts, 0.5) == pytest.approx(0.7)
@@ -132,6 +142,8 @@ def test_case_metrics_of_a_complete_run(tmp_path):
     assert m["steady_after_s"] == pytest.approx(1.3, abs=0.05)
     assert m["profile_recorded_at_s"] == pytest.approx(2.0)
     assert m["near_bed_velocity_m_s"] == 0.1
+    u = m["profile"]["u"]
+    assert m["near_bed_velocity_at_wall_m_s"] == pytest.approx(u[0] - (u[1] - u[0]))
     assert m["surface_velocity_m_s"] == 2.4
     assert m["surface_level_m"] == pytest.approx(0.05)
     expected_depth, expected_velocity = settling_gauge(2.0, 1.3)
@@ -162,7 +174,8 @@ def paper_like_metrics(**changes) -> dict:
     """Metrics that match every finding of the paper; ``changes`` maps "case.key" to a value."""
     base = {
         "a": {"front_m": {"0.5": 0.7, "1.0": 1.4}, "steady_after_s": 1.5,
-              "surface_velocity_m_s": 2.5, "near_bed_velocity_m_s": 0.1, "flow_depth_m": 0.06},
+              "surface_velocity_m_s": 2.5, "near_bed_velocity_m_s": 0.1,
+              "near_bed_velocity_at_wall_m_s": 0.02, "flow_depth_m": 0.06},
         "b": {"front_m": {"0.5": 1.0, "1.0": 2.0}, "steady_after_s": 1.0,
               "surface_velocity_m_s": 2.6, "near_bed_velocity_m_s": 2.55, "flow_depth_m": 0.03},
         "c": {"front_m": {"0.5": 0.75, "1.0": 1.5}, "steady_after_s": 1.2,
@@ -179,7 +192,7 @@ def verdicts(metrics: dict) -> dict:
 
 
 def test_paper_like_metrics_agree_with_every_finding():
-    assert len({f.id for f in PAPER_FINDINGS}) == len(PAPER_FINDINGS) == 15
+    assert len({f.id for f in PAPER_FINDINGS}) == len(PAPER_FINDINGS) == 16
     assert all(verdicts(paper_like_metrics()).values())
 
 
@@ -187,6 +200,7 @@ def test_findings_that_do_not_agree():
     judged = verdicts(paper_like_metrics(**{"a.near_bed_velocity_m_s": 1.0,
                                             "b.steady_after_s": 1.6}))
     assert judged["a_near_bed_zero"] is False
+    assert judged["a_near_bed_zero_at_wall"] is True  # the other reading, judged apart
     assert judged["near_bed_ordering"] is True  # 1.0 < 1.6 < 2.55 still holds
     assert judged["b_steady"] is False
     assert judged["a_front_0.5"] is True

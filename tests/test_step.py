@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from debrismps.collision import collision_impulse
+from debrismps.collision import collision_impulse, wall_collision_impulse
 from debrismps.domain import Domain
 from debrismps.kinds import Kind
 from debrismps.operators import KernelConstants
@@ -29,6 +29,30 @@ def test_collision_conserves_momentum_and_applies_restitution():
 
 def test_receding_particles_do_not_collide():
     assert collision_impulse(-1.0, 0, 0, 1.0, 0, 0, 0.009, 0, 0, 0.009**2, 0.2) == (0.0, 0.0, 0.0)
+
+
+def test_wall_collision_acts_along_the_wall_normal():
+    # A particle moving down and along a wall (normal +z) towards a wall particle ahead of it:
+    # along the normal it keeps its along-wall velocity and leaves the wall at e times its
+    # approach speed (the wall has infinite mass, the model's factor 1/2 halves the exchange:
+    # u_z after = -u_z (1 + e)/2 - u_z); along the pair it also loses along-wall velocity.
+    e = 0.2
+    u = (2.0, 0.5, -1.0)
+    du = wall_collision_impulse(*u, 0.0, 0.0, 1.0, e)
+    assert du[0] == 0.0 and du[1] == 0.0
+    assert u[2] + du[2] == pytest.approx(-1.0 + (1 + e) / 2)
+    d = (0.004, 0.0, -0.008)  # the wall particle lies ahead and below
+    pair = collision_impulse(*u, 0.0, 0.0, 0.0, *d, d[0] ** 2 + d[2] ** 2, e)
+    assert pair[0] < 0.0  # the lattice-rough wall: along-wall momentum lost
+    # Leaving the wall (u.n > 0): no collision.
+    assert wall_collision_impulse(2.0, 0.0, 0.5, 0.0, 0.0, 1.0, e) == (0.0, 0.0, 0.0)
+    # A tilted normal: the change is along it.
+    n = np.array([0.6, 0.0, 0.8])
+    u = (-2.0, 0.5, -1.0)
+    du = np.array(wall_collision_impulse(*u, *n, e))
+    assert np.linalg.norm(du) > 0.0
+    assert np.linalg.norm(np.cross(du, n)) < 1e-15
+    assert np.dot(np.add(u, du), n) == pytest.approx(np.dot(u, n) * (1 - (1 + e) / 2))
 
 
 def lone_particles(positions, velocities=None, dt=1e-3):

@@ -1,7 +1,8 @@
 """The validation cases at CI resolution against their references (METHOD §6).
 
 Tolerances are those of the engine issue: 5 % for hydrostatics and Poiseuille, 10 % mean
-front error for the dam break (see each module's docstring for why).
+front error for the dam break; 3 % for the sliding layer, at d0 and d0/2 (see each module's
+docstring for why).
 """
 
 import json
@@ -9,11 +10,11 @@ import json
 import pytest
 
 from debrismps.cli import main
-from debrismps.validation import dam_break, hydrostatic, poiseuille
+from debrismps.validation import dam_break, hydrostatic, poiseuille, sliding_layer
 
 
-@pytest.mark.parametrize("module", [hydrostatic, poiseuille, dam_break],
-                         ids=["hydrostatic", "poiseuille", "dam_break"])
+@pytest.mark.parametrize("module", [hydrostatic, poiseuille, dam_break, sliding_layer],
+                         ids=["hydrostatic", "poiseuille", "dam_break", "sliding_layer"])
 def test_case_within_tolerance(module, tmp_path):
     result = module.run(tmp_path, progress=False)
     assert result.details["status"] == "completed"

@@ -232,6 +232,11 @@ class Numerics(Section):
     pressure_gradient: Literal["min_pressure", "sum", "sum_minus_min"] = "min_pressure"
     collision_distance: float = Field(0.9, gt=0, lt=1.0)  # in units of d0
     restitution: float = Field(0.2, ge=0, le=1)
+    # How a wall particle acts on a fluid particle in a collision and in the pressure
+    # gradient: "normal", along the normal of its wall (a smooth wall), or "pair", along the
+    # line between the two (the textbook rule: a lattice-rough wall). docs/method.md.
+    wall_collision: Literal["normal", "pair"] = "normal"
+    wall_pressure: Literal["normal", "pair"] = "normal"
     courant_acoustic: float = Field(0.2, gt=0, le=1)
     courant_advective: float = Field(0.2, gt=0, le=1)
     courant_viscous: float = Field(0.15, gt=0, le=0.35)

@@ -4,9 +4,22 @@ Two particles closer than the collision distance that still approach each other 
 approaching part of their relative velocity as in an inelastic collision with restitution
 coefficient ``e``. All particles have the same mass, so m_j/(m_i + m_j) = 1/2; wall particles
 have zero velocity and are not moved.
+
+A wall particle stands for a piece of a smooth wall, so by default (``WALL_NORMAL``) the
+exchange with it is taken along the wall normal: it stops a particle from entering the wall
+and takes nothing of the velocity along it. Along the pair direction instead (``WALL_PAIR``,
+the textbook rule) the lattice of wall particles acts as a rough bed: a fluid particle sliding
+over it hits the wall particles ahead of it obliquely and loses downslope momentum at every
+collision (docs/method.md, "Walls without numerical friction").
 """
 
 from numba import njit
+
+from .kinds import WALL_NOSLIP, WALL_SLIP
+
+WALL_PAIR = 0
+WALL_NORMAL = 1
+WALL_RULES = {"pair": WALL_PAIR, "normal": WALL_NORMAL}
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -17,3 +30,23 @@ def collision_impulse(ux, uy, uz, vx, vy, vz, dx, dy, dz, r2, restitution):
         return 0.0, 0.0, 0.0
     f = -(1.0 + restitution) * 0.5 * approach / r2
     return f * dx, f * dy, f * dz
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def wall_collision_impulse(ux, uy, uz, nx, ny, nz, restitution):
+    """Velocity change of particle i (velocity u) from a resting wall particle whose wall has
+    the unit normal n (into the fluid): ``collision_impulse`` with r_ij replaced by its part
+    along n, which is -(1 + e)/2 (u.n) n while u.n < 0."""
+    return collision_impulse(ux, uy, uz, 0.0, 0.0, 0.0, -nx, -ny, -nz, 1.0, restitution)
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def impulse_from(ux, uy, uz, velocity, kind, normal, j, dx, dy, dz, r2, restitution,
+                 wall_rule):
+    """Velocity change of particle i (velocity u) from neighbour j at r_ij = d, by the wall
+    rule for a wall particle."""
+    if wall_rule == WALL_NORMAL and (kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP):
+        return wall_collision_impulse(ux, uy, uz, normal[j, 0], normal[j, 1], normal[j, 2],
+                                      restitution)
+    return collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1], velocity[j, 2],
+                             dx, dy, dz, r2, restitution)

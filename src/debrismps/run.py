@@ -78,7 +78,8 @@ def build_stepper(case: Case) -> ExplicitMPS:
     kernel = KernelConstants.for_lattice(d0, case.particles.re)
     model = FluidModel(density=case.bulk_density(), sound_speed=n.sound_speed,
                        body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
-                       collision_distance=n.collision_distance, restitution=n.restitution)
+                       collision_distance=n.collision_distance, restitution=n.restitution,
+                       wall_collision=n.wall_collision, wall_pressure=n.wall_pressure)
     limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
                             n.courant_viscous, n.fixed_dt)
     return ExplicitMPS(state, domain, kernel, build_rheology(case), model, limits,

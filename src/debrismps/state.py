@@ -14,7 +14,7 @@ class ParticleState:
     position: np.ndarray  # (N, 3) float64, m
     velocity: np.ndarray  # (N, 3) float64, m/s
     kind: np.ndarray  # (N,) int8, a Kind
-    normal: np.ndarray  # (N, 3) float64, unit wall normal into the fluid (slip walls), else 0
+    normal: np.ndarray  # (N, 3) float64, unit normal into the fluid of a wall particle's wall, else 0
     pressure: np.ndarray  # (N,) float64, Pa
     number_density: np.ndarray  # (N,) float64
     id: np.ndarray  # (N,) int64, stable identity across reordering

@@ -18,6 +18,11 @@ The rules, chosen so that each reading is reproducible from the files alone:
 * surface velocity: the mean u_x of the highest layer holding at least half as many particles as
   the median occupied layer, so that a few splashed particles above the surface do not count.
 * near-bed velocity: the mean u_x of the lowest occupied layer, the first fluid layer above the bed.
+* near-bed velocity at the wall: the profile of the two lowest layers extrapolated linearly to
+  the no-slip plane (the centres of the first wall-particle layer, half a layer below the bed
+  z = 0). The paper's Figure 3 curve reaches 0 at the bed, while the first particle layer, a
+  whole spacing above that plane, moves at about 1.5 d0/h of the surface velocity in a dilatant
+  profile; the two readings are judged separately, so that neither hides the other.
 * flow depth and mean velocity: the gauge reading (volume-based depth, see ``gauges``) at the
   station nearest the profile's time.
 """
@@ -144,6 +149,15 @@ def near_bed_velocity(u) -> float | None:
     return float(u[0]) if len(u) else None
 
 
+def near_bed_velocity_at_wall(z, u) -> float | None:
+    """u_x of the two lowest layers (bottom to top; one spacing thick, centred at
+    (k + 1/2) d0) extrapolated linearly to the no-slip plane z = -d0/2."""
+    if len(u) < 2 or z[1] <= z[0]:
+        return None
+    plane = -0.5 * (z[1] - z[0])
+    return float(u[0] + (u[1] - u[0]) / (z[1] - z[0]) * (plane - z[0]))
+
+
 def case_metrics(run_dir: Path, station: float = STATION, profile_time: float = PROFILE_TIME,
                  front_times=FRONT_TIMES) -> dict:
     """The numbers the paper reports, read from one run directory (see the module docstring for
@@ -187,7 +201,7 @@ def _profile_metrics(run_dir: Path, gauges: dict, station: float,
                      profile_time: float) -> dict:
     empty = {"profile_recorded_at_s": None, "profile": None, "surface_level_m": None,
              "flow_depth_m": None, "surface_velocity_m_s": None, "near_bed_velocity_m_s": None,
-             "mean_velocity_m_s": None}
+             "near_bed_velocity_at_wall_m_s": None, "mean_velocity_m_s": None}
     profiles = read_profiles(run_dir) if (run_dir / "profiles.csv").is_file() else {}
     recorded = nearest_time(profiles, profile_time, TIME_TOLERANCE)
     if recorded is None or not np.isclose(profiles[recorded]["x"], station, atol=1e-9):
@@ -207,7 +221,9 @@ def _profile_metrics(run_dir: Path, gauges: dict, station: float,
             "profile": {"z": z, "u": u, "particles": particles},
             "surface_level_m": _finite(profile["surface"]), "flow_depth_m": depth,
             "surface_velocity_m_s": surface_velocity(u, particles),
-            "near_bed_velocity_m_s": near_bed_velocity(u), "mean_velocity_m_s": velocity}
+            "near_bed_velocity_m_s": near_bed_velocity(u),
+            "near_bed_velocity_at_wall_m_s": near_bed_velocity_at_wall(z, u),
+            "mean_velocity_m_s": velocity}
 
 
 def _finite(value) -> float | None:
@@ -276,8 +292,9 @@ def _steady_check(case: str, latest: float) -> Check:
                        missing=lambda m: m.get("steady_note") or NO_DATA)
 
 
-def _near_bed_check(case: str, agrees: Callable[[float, dict], bool | None]) -> Check:
-    return _case_check(case, _field("near_bed_velocity_m_s"), "m/s", agrees)
+def _near_bed_check(case: str, agrees: Callable[[float, dict], bool | None],
+                    reading: str = "near_bed_velocity_m_s") -> Check:
+    return _case_check(case, _field(reading), "m/s", agrees)
 
 
 def _relative_to_surface(rule: Callable[[float, float], bool]
@@ -354,6 +371,11 @@ PAPER_FINDINGS: tuple[Finding, ...] = (
     Finding("a_near_bed_zero", ("a",), "(a) near-bed velocity about 0, large velocity gradient",
             "≈ 0", "near-bed ≤ 0.2 × surface velocity",
             _near_bed_check("a", _relative_to_surface(lambda bed, top: bed <= 0.2 * top))),
+    Finding("a_near_bed_zero_at_wall", ("a",),
+            "(a) near-bed velocity about 0 at the wall (the profile extrapolated to the no-slip "
+            "plane)", "≈ 0", "extrapolated velocity ≤ 0.2 × surface velocity",
+            _near_bed_check("a", _relative_to_surface(lambda bed, top: bed <= 0.2 * top),
+                            "near_bed_velocity_at_wall_m_s")),
     Finding("b_flat_profile", ("b",), "(b) nearly flat profile, ≥ 2.5 m/s even near the bed",
             "≥ 2.5 m/s", "near-bed velocity ≥ 2.5 m/s",
             _near_bed_check("b", lambda u, m: u >= 2.5)),

@@ -156,32 +156,33 @@ def predict(position, velocity, kind, acceleration, body_force, dt, position_out
 
 
 @cuda.jit
-def collide_and_compress(position, velocity, kind, active, start, neighbours, re, n0, period,
-                         limit2, restitution, density, sound_speed, velocity_out,
-                         number_density, pressure, collisions):
+def collide_and_compress(position, velocity, kind, normal, active, start, neighbours, re, n0,
+                         period, limit2, restitution, wall_rule, density, sound_speed,
+                         velocity_out, number_density, pressure, collisions):
     """Collisions, number density and pressure of the listed particles; the others keep u*
     (and their zero density and pressure)."""
     i = cuda.grid(1)
     if i < position.shape[0]:
         collisions[i] = 0
         if active[i]:
-            _collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0,
-                                     period, limit2, restitution, density, sound_speed,
-                                     velocity_out, number_density, pressure, collisions, i, i)
+            _collide_and_compress_at(position, velocity, kind, normal, start, neighbours, re,
+                                     n0, period, limit2, restitution, wall_rule, density,
+                                     sound_speed, velocity_out, number_density, pressure,
+                                     collisions, i, i)
         else:
             for a in range(3):
                 velocity_out[i, a] = velocity[i, a]
 
 
 @cuda.jit
-def correct(position, velocity, pressure, kind, start, neighbours, re, n0, period, form,
-            density, dt, position_out, velocity_out):
+def correct(position, velocity, pressure, kind, normal, start, neighbours, re, n0, period, form,
+            along_wall_normals, density, dt, position_out, velocity_out):
     """Pressure-gradient correction of the fluid particles; the others keep x* and u*."""
     i = cuda.grid(1)
     if i < position.shape[0]:
         if kind[i] == FLUID:
-            _correct_at(position, velocity, pressure, start, neighbours, re, n0, period, form,
-                        density, dt, position_out, velocity_out, i)
+            _correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period,
+                        form, along_wall_normals, density, dt, position_out, velocity_out, i)
         else:
             for a in range(3):
                 position_out[i, a] = position[i, a]

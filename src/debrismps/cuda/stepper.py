@@ -247,9 +247,10 @@ class CudaExplicitMPS:
     def _collide(self, collision_distance: float) -> None:
         p, nl, k, m = self._particles, self.neighbour_list, self.kernel, self.model
         kernels.collide_and_compress[blocks(p.size), THREADS](
-            p.position, p.velocity, p.kind, nl.active, nl.start, nl.neighbours, k.re, k.n0,
-            self._period, collision_distance * collision_distance, m.restitution, m.density,
-            m.sound_speed, p.velocity_work, p.number_density, p.pressure, p.collisions)
+            p.position, p.velocity, p.kind, p.normal, nl.active, nl.start, nl.neighbours, k.re,
+            k.n0, self._period, collision_distance * collision_distance, m.restitution,
+            m.wall_rule, m.density, m.sound_speed, p.velocity_work, p.number_density,
+            p.pressure, p.collisions)
 
     def _measure(self) -> None:
         """Fill the summary from the current state (one read-back)."""
@@ -307,9 +308,10 @@ class CudaExplicitMPS:
         p.swap_velocity()
         marks.mark(4)
 
-        kernels.correct[grid, THREADS](p.position, p.velocity, p.pressure, p.kind, nl.start,
-                                       nl.neighbours, k.re, k.n0, self._period, self.form,
-                                       m.density, dt, p.position_work, p.velocity_work)
+        kernels.correct[grid, THREADS](p.position, p.velocity, p.pressure, p.kind, p.normal,
+                                       nl.start, nl.neighbours, k.re, k.n0, self._period,
+                                       self.form, m.along_wall_normals, m.density, dt,
+                                       p.position_work, p.velocity_work)
         p.swap_position()
         p.swap_velocity()
         marks.mark(5)

@@ -22,9 +22,8 @@ def build_channel(length: float, width: float, gap: float, d0: float,
     walls = np.concatenate([lower_plate, upper]) if upper_plate else lower_plate
     wall_kind = Kind.WALL_SLIP if wall == "slip" else Kind.WALL_NOSLIP
     normals = np.zeros_like(walls)
-    if wall_kind == Kind.WALL_SLIP:
-        normals[: len(lower_plate), 2] = 1.0
-        normals[len(lower_plate):, 2] = -1.0
+    normals[: len(lower_plate), 2] = 1.0
+    normals[len(lower_plate):, 2] = -1.0
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
         ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals),

@@ -34,13 +34,11 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
     side_kind = Kind.WALL_SLIP if side_walls == "slip" else Kind.WALL_NOSLIP
 
     bed_normal = np.zeros_like(bed_points)
-    if bed_kind == Kind.WALL_SLIP:
-        bed_normal[:, 2] = 1.0
+    bed_normal[:, 2] = 1.0
     left_normal = np.zeros_like(left)
     right_normal = np.zeros_like(right)
-    if side_kind == Kind.WALL_SLIP:
-        left_normal[:, 1] = 1.0
-        right_normal[:, 1] = -1.0
+    left_normal[:, 1] = 1.0
+    right_normal[:, 1] = -1.0
     layers = int(round(min(initial_depth, side_wall_height) / d0))
     fluid = cell_centres((range(0, nx), range(0, ny), range(0, layers)), d0)
     fluid_velocity = np.zeros_like(fluid)

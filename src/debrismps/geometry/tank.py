@@ -53,8 +53,6 @@ def build_tank(length: float, width: float, height: float,
     inner_upper = np.array([nx * d0, ny * d0, np.inf])
     normals = wall_normals(walls, inner_upper, (True, True, not periodic_y, not periodic_y,
                                                 True, False))
-    if wall_kind == Kind.WALL_NOSLIP:
-        normals[:] = 0.0
 
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),

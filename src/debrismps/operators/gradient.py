@@ -9,6 +9,12 @@ The pressure gradient uses one of three reference choices:
 
 ``DIFFERENCE`` (phi_j - phi_i) is the plain consistent form, exact for a linear field on a full
 lattice; it is what the operator checks use.
+
+With ``along_wall_normals`` a wall neighbour j enters with r_ij replaced by its part along the
+wall normal n_j, (r_ij . n_j) n_j: a wall particle stands for a piece of a smooth wall, which
+pushes along its normal only. Along r_ij the wall particles' lattice pushes a particle sliding
+over it back and forth along the wall, and that costs downslope momentum at every bump
+(docs/method.md, "Walls without numerical friction").
 """
 
 from numba import njit, prange
@@ -26,14 +32,17 @@ FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum": SUM,
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
-    """Gradient of ``field`` at particle i in the chosen reference form.
+def gradient_at(position, field, normal, start, neighbours, re, n0, period, form,
+                along_wall_normals, i):
+    """Gradient of ``field`` at particle i in the chosen reference form; ``normal`` holds the
+    unit wall normal of each wall particle and 0 for every other particle.
 
     One neighbour loop for every form: with e_j = r_ij w_ij/|r_ij|^2, the sum
     sum_j (phi_j - phi_ref) e_j is accumulated as sum_j phi_j e_j - phi_ref sum_j e_j, so the
     minimum that ``MIN_PRESSURE`` needs is found in the same loop instead of a pass before.
     """
     re2 = re * re
+    projecting = 1.0 if along_wall_normals else 0.0
     lowest = field[i]
     gx = 0.0
     gy = 0.0
@@ -44,6 +53,16 @@ def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
         dx, dy, dz, r2, _, f = gradient_pair(position, i, j, period, re)
+        # r_ij -> r_ij + (r_ij.n) n - |n|^2 r_ij: (r_ij.n) n for a wall particle (|n| = 1),
+        # r_ij for any other (n = 0); arithmetic rather than a branch, so the loop vectorises.
+        nx = projecting * normal[j, 0]
+        ny = projecting * normal[j, 1]
+        nz = projecting * normal[j, 2]
+        along = dx * nx + dy * ny + dz * nz
+        unit = nx * nx + ny * ny + nz * nz
+        dx += along * nx - unit * dx
+        dy += along * ny - unit * dy
+        dz += along * nz - unit * dz
         phi = field[j]
         gx += phi * f * dx
         gy += phi * f * dy
@@ -67,10 +86,12 @@ def gradient_at(position, field, start, neighbours, re, n0, period, form, i):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def gradient(position, field, start, neighbours, re, n0, period, form, out):
+def gradient(position, field, normal, start, neighbours, re, n0, period, form,
+             along_wall_normals, out):
     """Gradient of a scalar field at every particle."""
     for i in prange(position.shape[0]):
-        gx, gy, gz = gradient_at(position, field, start, neighbours, re, n0, period, form, i)
+        gx, gy, gz = gradient_at(position, field, normal, start, neighbours, re, n0, period,
+                                 form, along_wall_normals, i)
         out[i, 0] = gx
         out[i, 1] = gy
         out[i, 2] = gz

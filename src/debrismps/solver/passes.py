@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..collision import collision_impulse
+from ..collision import impulse_from
 from ..equation_of_state import pressure_from_number_density
 from ..kinds import FLUID, INLET
 from ..operators.gradient import gradient_at
@@ -46,9 +46,9 @@ def predict(position, velocity, kind, acceleration, body_force, dt, position_out
 
 
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
-def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0, period, limit2,
-                            restitution, density, sound_speed, velocity_out, number_density,
-                            pressure, collisions, slot, i):
+def collide_and_compress_at(position, velocity, kind, normal, start, neighbours, re, n0, period,
+                            limit2, restitution, wall_rule, density, sound_speed, velocity_out,
+                            number_density, pressure, collisions, slot, i):
     """Steps 4-5 for particle i: its velocity after the collisions at x* (if it is fluid),
     its number density and pressure at x*; adds how many collisions changed it to
     ``collisions[slot]``.
@@ -74,8 +74,8 @@ def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0,
             j = neighbours[k]
             dx, dy, dz, r2 = pair_vector(position, i, j, period)
             if r2 < limit2:
-                ex, ey, ez = collision_impulse(ux, uy, uz, velocity[j, 0], velocity[j, 1],
-                                               velocity[j, 2], dx, dy, dz, r2, restitution)
+                ex, ey, ez = impulse_from(ux, uy, uz, velocity, kind, normal, j, dx, dy, dz,
+                                          r2, restitution, wall_rule)
                 if ex != 0.0 or ey != 0.0 or ez != 0.0:
                     collisions[slot] += 1
                 cx += ex
@@ -89,9 +89,9 @@ def collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0,
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, period,
-                         collision_distance, restitution, density, sound_speed, targets,
-                         velocity_out, number_density, pressure):
+def collide_and_compress(position, velocity, kind, normal, start, neighbours, re, n0, period,
+                         collision_distance, restitution, wall_rule, density, sound_speed,
+                         targets, velocity_out, number_density, pressure):
     """Steps 4-5 fused (``collide_and_compress_at``) for the particles ``targets`` (those with
     a neighbour list); ``velocity_out`` must already hold u* for the others. Returns the
     number of collisions.
@@ -102,17 +102,19 @@ def collide_and_compress(position, velocity, kind, start, neighbours, re, n0, pe
     limit2 = collision_distance * collision_distance
     collisions = np.zeros(targets.shape[0], dtype=np.int64)
     for t in prange(targets.shape[0]):
-        collide_and_compress_at(position, velocity, kind, start, neighbours, re, n0, period,
-                                limit2, restitution, density, sound_speed, velocity_out,
-                                number_density, pressure, collisions, t, targets[t])
+        collide_and_compress_at(position, velocity, kind, normal, start, neighbours, re, n0,
+                                period, limit2, restitution, wall_rule, density, sound_speed,
+                                velocity_out, number_density, pressure, collisions, t,
+                                targets[t])
     return collisions.sum()
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def correct_at(position, velocity, pressure, start, neighbours, re, n0, period, form, density,
-               dt, position_out, velocity_out, i):
+def correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
+               along_wall_normals, density, dt, position_out, velocity_out, i):
     """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
-    gx, gy, gz = gradient_at(position, pressure, start, neighbours, re, n0, period, form, i)
+    gx, gy, gz = gradient_at(position, pressure, normal, start, neighbours, re, n0, period,
+                             form, along_wall_normals, i)
     ax = -gx / density
     ay = -gy / density
     az = -gz / density
@@ -125,13 +127,14 @@ def correct_at(position, velocity, pressure, start, neighbours, re, n0, period, 
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def correct(position, velocity, pressure, start, neighbours, re, n0, period, form,
-            density, dt, targets, position_out, velocity_out):
+def correct(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
+            along_wall_normals, density, dt, targets, position_out, velocity_out):
     """Steps 6-7 (``correct_at``) for the particles ``targets`` (fluid); the output arrays
     must already hold x* and u* for every other particle."""
     for t in prange(targets.shape[0]):
-        correct_at(position, velocity, pressure, start, neighbours, re, n0, period, form,
-                   density, dt, position_out, velocity_out, targets[t])
+        correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period,
+                   form, along_wall_normals, density, dt, position_out, velocity_out,
+                   targets[t])
 
 
 @njit(inline="always", cache=True)  # no fastmath: it must see NaN and infinity

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ..collision import WALL_RULES
 from ..domain import Domain
 from ..kinds import Kind
 from ..neighbors import NeighbourList
@@ -33,6 +34,16 @@ class FluidModel:
     pressure_gradient: str = "min_pressure"
     collision_distance: float = 0.9  # in d0
     restitution: float = 0.2
+    wall_collision: str = "normal"  # collision.WALL_RULES
+    wall_pressure: str = "normal"  # "normal": wall neighbours push along their wall normal
+
+    @property
+    def wall_rule(self) -> int:
+        return WALL_RULES[self.wall_collision]
+
+    @property
+    def along_wall_normals(self) -> bool:
+        return self.wall_pressure == "normal"
 
 
 @dataclass
@@ -114,9 +125,10 @@ class ExplicitMPS:
         s = self.state
         nb = self.neighbourhood
         m = self.model
-        collide_and_compress(s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re,
-                             nb.n0, nb.period, 0.0, m.restitution, m.density, m.sound_speed,
-                             self.listed, self._velocity_work, s.number_density, s.pressure)
+        collide_and_compress(s.position, s.velocity, s.kind, s.normal, nb.start, nb.neighbours,
+                             nb.re, nb.n0, nb.period, 0.0, m.restitution, m.wall_rule,
+                             m.density, m.sound_speed, self.listed, self._velocity_work,
+                             s.number_density, s.pressure)
 
     def speed_stats(self) -> tuple[float, float]:
         return fluid_speed_stats(self.state.velocity, self.state.kind)
@@ -159,17 +171,18 @@ class ExplicitMPS:
 
         np.copyto(self._velocity_work, s.velocity)
         self.counters.collisions += collide_and_compress(
-            s.position, s.velocity, s.kind, nb.start, nb.neighbours, nb.re, nb.n0, nb.period,
-            m.collision_distance * self.kernel.d0, m.restitution, m.density, m.sound_speed,
-            self.listed, self._velocity_work, s.number_density, s.pressure)
+            s.position, s.velocity, s.kind, s.normal, nb.start, nb.neighbours, nb.re, nb.n0,
+            nb.period, m.collision_distance * self.kernel.d0, m.restitution, m.wall_rule,
+            m.density, m.sound_speed, self.listed, self._velocity_work, s.number_density,
+            s.pressure)
         self._swap_velocity()
         t4 = clock()
 
         np.copyto(self._position_work, s.position)  # particles that are not fluid keep x*, u*
         np.copyto(self._velocity_work, s.velocity)
-        correct(s.position, s.velocity, s.pressure, nb.start, nb.neighbours, nb.re, nb.n0,
-                nb.period, self.form, m.density, dt, self.fluid, self._position_work,
-                self._velocity_work)
+        correct(s.position, s.velocity, s.pressure, s.normal, nb.start, nb.neighbours, nb.re,
+                nb.n0, nb.period, self.form, m.along_wall_normals, m.density, dt, self.fluid,
+                self._position_work, self._velocity_work)
         self._swap_position()
         self._swap_velocity()
         t5 = clock()

@@ -52,7 +52,8 @@ def check_operators() -> dict[str, float]:
     coeff = np.array([1.5, -2.0, 0.75])
     linear = position @ coeff + 3.0
     grad = np.empty((n, 3))
-    gradient(position, linear, nl.start, nl.neighbours, kernel.re, kernel.n0, period, DIFFERENCE, grad)
+    gradient(position, linear, np.zeros_like(position), nl.start, nl.neighbours, kernel.re,
+             kernel.n0, period, DIFFERENCE, False, grad)
     errors["gradient_linear"] = np.abs(grad[full] - coeff).max() / np.abs(coeff).max()
 
     lap = np.empty(n)

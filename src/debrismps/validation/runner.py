@@ -6,7 +6,7 @@ from pathlib import Path
 
 from ..io.files import write_json
 from ..run import prepare_output
-from . import dam_break, hydrostatic, operators, poiseuille, uniform_flow
+from . import dam_break, hydrostatic, operators, poiseuille, sliding_layer, uniform_flow
 from ..case import CaseError
 
 CASES = {
@@ -16,6 +16,7 @@ CASES = {
     "dam_break": dam_break.run,
     "uniform_tsubaki": uniform_flow.run,
     "film_newtonian": uniform_flow.run_newtonian,
+    "sliding_layer": sliding_layer.run,
 }
 
 

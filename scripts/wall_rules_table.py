@@ -1,0 +1,73 @@
+"""The effect of each wall and collision switch on every validation case (docs/method.md).
+
+Runs the validation cases (the sliding layer at the case file's d0 only) once per set of
+[numerics] switches and prints a markdown table of each case's metric, with a mark where it
+fails its tolerance; the numbers go to wall_rules_table.json in the output directory.
+
+    .venv/bin/python scripts/wall_rules_table.py --out runs/wall_rules
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from debrismps.validation import (common, dam_break, hydrostatic, poiseuille, sliding_layer,
+                                  uniform_flow)
+
+SWITCHES = {
+    "default (walls along their normal, collisions at 0.9 d0)": {},
+    "textbook walls (along the pair), 0.9 d0": {"wall_collision": "pair", "wall_pressure": "pair"},
+    "wall collisions along the normal only": {"wall_pressure": "pair"},
+    "wall pressure along the normal only": {"wall_collision": "pair"},
+    "default walls, collisions at 0.5 d0": {"collision_distance": 0.5},
+    "textbook walls, collisions at 0.5 d0": {"wall_collision": "pair", "wall_pressure": "pair",
+                                             "collision_distance": 0.5},
+}
+CASES = {
+    "sliding_layer": lambda out: sliding_layer.run(out, progress=False, refined=False),
+    "hydrostatic": lambda out: hydrostatic.run(out, progress=False),
+    "poiseuille": lambda out: poiseuille.run(out, progress=False),
+    "dam_break": lambda out: dam_break.run(out, progress=False),
+    "uniform_tsubaki": lambda out: uniform_flow.run(out, progress=False),
+    "film_newtonian": lambda out: uniform_flow.run_newtonian(out, progress=False),
+}
+MODULES = (dam_break, hydrostatic, poiseuille, sliding_layer, uniform_flow)
+
+
+def with_numerics(numerics: dict):
+    """``common.example_case`` with the [numerics] switches added to every case it reads."""
+    def example_case(name, overrides=None):
+        merged = dict(overrides or {})
+        merged["numerics"] = {**merged.get("numerics", {}), **numerics}
+        return common.example_case(name, merged)
+    return example_case
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    table: dict[str, dict] = {}
+    for label, numerics in SWITCHES.items():
+        for module in MODULES:
+            module.example_case = with_numerics(numerics)
+        row = {}
+        for name, run in CASES.items():
+            result = run(args.out / name).as_dict()
+            row[name] = {"value": result["value"], "passed": result["passed"],
+                         "tolerance": result["tolerance"]}
+            print(f"{label} | {name}: {result['value']:.4g}", flush=True)
+        table[label] = {"numerics": numerics, "cases": row}
+        (args.out / "wall_rules_table.json").write_text(json.dumps(table, indent=2))
+    print("| switches | " + " | ".join(CASES) + " |")
+    print("|---" * (len(CASES) + 1) + "|")
+    for label, entry in table.items():
+        cells = [f"{c['value']:.3g}" + ("" if c["passed"] else " ✗") for c in entry["cases"].values()]
+        print(f"| {label} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()

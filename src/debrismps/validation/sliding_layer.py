@@ -1,0 +1,107 @@
+"""A layer sliding from rest down a slope: the walls must add no numerical friction.
+
+A water layer (25 mm, nu = 1e-6 m^2/s) on a 15 degree bed, periodic along and across the
+slope, starts at rest. Exactly, every layer moves at u(t) = g sin(theta) t:
+* on a free-slip bed nothing resists the flow;
+* on a no-slip bed the wall's influence is the Stokes layer of the accelerating flow,
+  u/(g sin(theta) t) = 1 - 4 i^2erfc(z / (2 sqrt(nu t))) (z from the no-slip plane), whose
+  deficit at the second particle layer (z = 2 d0) is below 1e-6 at t <= 0.5 s for d0 >= 2.5 mm.
+  The first layer is not judged: it sits inside the MPS discretisation of that thin layer.
+Each bed runs at the case file's d0 and at d0/2, so that a friction growing with resolution
+fails. The velocity u_x is averaged over each layer one d0 thick (particles above the nominal
+surface count in the top layer). Metric: the largest |u_layer / (g sin(theta) t) - 1| over the
+judged layers, the beds, both resolutions and the times 0.1, 0.2, ... 0.5 s. Tolerance 3 %: the
+exact deficit is nil, so this is the numerical error allowed, about the scatter of a layer mean
+after the start-up pressure waves (0.5-1 % at 0.1 s).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..kinds import Kind  # noqa: E402
+from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
+
+TOLERANCE = 0.03
+SAMPLE_INTERVAL = 0.1  # s
+BEDS = ("slip", "noslip")
+
+
+def layer_speeds(bed: str, d0: float | None, progress: bool):
+    """Sample times, u_x per layer over g sin(theta) t at each, and the run's outcome."""
+    overrides = {"geometry": {"bed": bed}}
+    if d0:
+        overrides["particles"] = {"d0": d0}
+    case = example_case("sliding_layer", overrides)
+    d0 = case.particles.d0
+    layers = round(case.geometry.depth / d0)
+    edges = np.arange(layers + 1) * d0
+    edges[-1] = np.inf  # splash above the nominal surface counts in the top layer
+    along = case.gravity.magnitude * math.sin(math.radians(case.gravity.slope_deg))
+    times: list[float] = []
+    ratios: list[np.ndarray] = []
+
+    def sample(s) -> None:
+        if s.time <= 0.0:
+            return
+        st = s.state
+        fluid = st.kind == Kind.FLUID
+        u = binned_mean(st.velocity[fluid, 0], st.position[fluid, 2], edges)
+        times.append(s.time)
+        ratios.append(u / (along * s.time))
+
+    sim = simulation_for(case, progress)
+    sim.every(SAMPLE_INTERVAL, sample)
+    outcome = sim.run()
+    return case, np.array(times), np.array(ratios), outcome
+
+
+def run(out: Path, progress: bool = True, d0: float | None = None,
+        refined: bool = True) -> CaseResult:
+    """Both beds at d0 and (with ``refined``) at d0/2."""
+    base = d0 or example_case("sliding_layer").particles.d0
+    runs = {}
+    worst = 0.0
+    completed = True
+    details: dict = {"tolerance_basis": "exact u = g sin(theta) t for every judged layer"}
+    for bed in BEDS:
+        for spacing in (base, base / 2) if refined else (base,):
+            case, times, ratios, outcome = layer_speeds(bed, spacing, progress)
+            completed &= outcome.status == "completed"
+            judged = ratios[:, 1:] if bed == "noslip" else ratios
+            error = float(np.nanmax(np.abs(judged - 1.0))) if len(times) else math.inf
+            worst = max(worst, error)
+            key = f"{bed}_d0_{spacing * 1e3:g}mm"
+            runs[key] = (times, ratios)
+            details[key] = {"max_error": error, "times": times.tolist(),
+                            "final_ratio_by_layer": ratios[-1].tolist() if len(times) else [],
+                            "status": outcome.status}
+    details["status"] = "completed" if completed else "failed"
+
+    png = figure_path(out, "sliding_layer")
+    fig, axes = plt.subplots(1, 2, figsize=(9.0, 3.8), sharey=True, constrained_layout=True)
+    for ax, bed in zip(axes, BEDS):
+        for key, (times, ratios) in runs.items():
+            if not key.startswith(bed + "_"):
+                continue
+            style = "-" if key.endswith(f"_{base * 1e3:g}mm") else "--"
+            for layer in range(ratios.shape[1]):
+                ax.plot(times, ratios[:, layer], style, lw=1,
+                        label=key.split("_d0_")[1] if layer == 0 else None)
+        ax.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.9", zorder=0)
+        ax.set_title(f"{bed} bed: each layer")
+        ax.set_xlabel("t [s]")
+        ax.legend(title="d0", fontsize=8)
+    axes[0].set_ylabel("u_x / (g sin θ t)")
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    metric = "max |u_layer / (g sin θ t) - 1|, both beds, d0 and d0/2, t = 0.1-0.5 s"
+    return CaseResult("sliding_layer", metric, worst if completed else float("nan"), TOLERANCE,
+                      details=details, figure=png.name)
