@@ -421,6 +421,11 @@ def parse_case(raw: dict, source: str = "case") -> Case:
     return case
 
 
+# (section, key) of the values that name a data file, relative to the case file: resolved
+# when a case is loaded, and copied with it by ``debrismps examples copy``.
+FILE_KEYS = (("inflow", "hydrograph"),)
+
+
 def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> Case:
     path = Path(path)
     if not path.is_file():
@@ -434,9 +439,10 @@ def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) 
     for dotted, value in (overrides or {}).items():
         if value is not None:
             set_override(raw, dotted, value)
-    inflow = raw.get("inflow")
-    if isinstance(inflow, dict) and isinstance(inflow.get("hydrograph"), str):
-        inflow["hydrograph"] = str((path.parent / inflow["hydrograph"]).resolve())
+    for section, key in FILE_KEYS:
+        table = raw.get(section)
+        if isinstance(table, dict) and isinstance(table.get(key), str):
+            table[key] = str((path.parent / table[key]).resolve())
     return parse_case(raw, source=f"case file {str(path)!r}")
 
 

@@ -1,4 +1,5 @@
-"""The ``debrismps`` command line: run, validate, profiles, reproduce, sensitivity, bench.
+"""The ``debrismps`` command line: examples, run, paraview, validate, profiles, reproduce,
+sensitivity, bench.
 
 User mistakes (bad case files, bad options, an output directory in the way) end with one
 clear message and exit code 2; a run that fails or is interrupted exits 1 after keeping all
@@ -8,9 +9,12 @@ it had written.
 from __future__ import annotations
 
 import argparse
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
+from . import __version__
 from .case import CaseError
 
 EXIT_USAGE = 2
@@ -45,11 +49,23 @@ def _positive_int(text: str) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="debrismps", description="3-D explicit MPS debris-flow simulator")
+    parser = _Parser(prog="debrismps", description="3-D explicit MPS debris-flow simulator",
+                     epilog="Start with 'debrismps examples': the shipped cases, each of them "
+                            "runnable by name ('debrismps run flume_water --out DIR').")
+    parser.add_argument("--version", action="version", version=f"debrismps {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    run = sub.add_parser("run", help="run a case file")
-    run.add_argument("case", type=Path, help="case file (TOML)")
+    examples = sub.add_parser("examples", help="list the shipped example cases, or copy them out")
+    actions = examples.add_subparsers(dest="action", parser_class=_Parser)
+    copy = actions.add_parser("copy", help="write examples and their data files into a directory")
+    copy.add_argument("names", nargs="+", metavar="NAME", help="example names")
+    copy.add_argument("--to", type=Path, default=Path("."),
+                      help="directory to write them into (default: the current directory)")
+    copy.add_argument("--force", action="store_true", help="overwrite files already there")
+
+    run = sub.add_parser("run", help="run a case file or a shipped example")
+    run.add_argument("case", help="case file (TOML), or the name of a shipped example "
+                                  "(debrismps examples); a file of that name wins")
     run.add_argument("--out", type=Path, help="output directory")
     run.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     run.add_argument("--resume", type=Path, metavar="DIR",
@@ -60,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override numerics.backend (cuda: an NVIDIA GPU, docs/gpu.md)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+
+    paraview = sub.add_parser("paraview", help="open a run's particles in ParaView")
+    paraview.add_argument("run_dir", type=Path, metavar="DIR", help="run directory")
 
     validate = sub.add_parser("validate", help="run the validation cases against references")
     validate.add_argument("--out", type=Path, required=True, help="output directory")
@@ -112,8 +131,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command == "examples":
+            return _examples(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "paraview":
+            return _paraview(args.run_dir)
         if args.command == "validate":
             from .validation.runner import run_validation
             report = run_validation(args.out, only=args.only, force=args.force,
@@ -140,6 +163,50 @@ def main(argv: list[str] | None = None) -> int:
         print(f"debrismps: error: {error}", file=sys.stderr)
         return EXIT_USAGE
     return EXIT_USAGE
+
+
+def _examples(args) -> int:
+    from .shipped_examples import copy_examples, description, example_names
+
+    if args.action == "copy":
+        for path in copy_examples(args.names, args.to, force=args.force):
+            print(f"wrote {path}")
+        return 0
+    names = example_names()
+    width = max(map(len, names))
+    for name in names:
+        print(f"{name:<{width}}  {description(name)}")
+    print("\nrun one: debrismps run NAME --out DIR; copy one to edit: "
+          "debrismps examples copy NAME --to DIR")
+    return 0
+
+
+def _paraview(run_dir: Path) -> int:
+    """Open the run in ParaView with its view script; without ParaView, say how to get it."""
+    from .io.snapshots import VIEW_SCRIPT, write_view_script
+
+    if not (run_dir / "particles.pvd").is_file() or not (run_dir / "case.json").is_file():
+        raise CaseError(f"{str(run_dir)!r} is not a run directory with particle snapshots "
+                        f"(no particles.pvd and case.json there)")
+    script = run_dir / VIEW_SCRIPT.name
+    if not script.is_file():  # a run of an earlier version
+        write_view_script(run_dir)
+    paraview = shutil.which("paraview")
+    if paraview is None:
+        print(f"ParaView is not installed (no 'paraview' command found). Get it from "
+              f"https://www.paraview.org/download/ (or 'conda install -c conda-forge paraview', "
+              f"or your system's package, e.g. 'apt install paraview'), then run "
+              f"'debrismps paraview {run_dir}' again, or 'paraview --script={script.name}' in "
+              f"{run_dir}.")
+        return 0
+    print(f"opening {run_dir / 'particles.pvd'} in ParaView ({paraview})")
+    # The GUI runs a --script without __file__: the script finds the run from the working
+    # directory.
+    code = subprocess.call([paraview, f"--script={script.name}"], cwd=run_dir)
+    if code:
+        print(f"debrismps: ParaView stopped with exit code {code}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return 0
 
 
 def _profiles(args) -> int:
@@ -183,16 +250,21 @@ def _series(args) -> int:
 def _run(args) -> int:
     from .case import load_case
     from .run import run_case
+    from .shipped_examples import locate_case
 
-    case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0,
+    case_file, note = locate_case(args.case)
+    case = load_case(case_file, {"time.end_time": args.end_time, "particles.d0": args.d0,
                                  "numerics.backend": args.backend})
     if (args.out is None) == (args.resume is None):
         raise CaseError("give --out DIR for a new run, or --resume DIR to continue one")
     if args.resume and args.force:
         raise CaseError("--resume and --force exclude each other: --force would delete the run")
     out = args.resume or args.out
+    if note:
+        print(note)
     summary = run_case(case, out, force=args.force, progress=not args.quiet,
-                       figures=not args.no_figures, resume=args.resume is not None)
+                       figures=not args.no_figures, resume=args.resume is not None,
+                       case_file=case_file)
     print(f"{summary['status']}: {summary['message']}; {summary['steps']} steps, "
           f"{summary['wall_time_s']:.1f} s wall, {summary['particle_steps_per_s']:.3g} "
           f"particle-steps/s; results in {out}")

@@ -2,7 +2,7 @@
 
 ``build_stepper`` turns a case into an ``ExplicitMPS`` stepper; ``run_case`` wires it to the
 output writers (snapshots, time series, summary, figures) and runs it. A run is a pure function
-of its case: nothing here reads global state.
+of its case: nothing here reads global state, but for the command line that the summary records.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import math
 import os
 import platform
 import shutil
+import sys
 from pathlib import Path
 
 import numba
@@ -202,11 +203,12 @@ def check_resumable(case: Case, data: dict, out: Path) -> None:
 
 
 def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = True,
-             figures: bool = True, resume: bool = False) -> dict:
+             figures: bool = True, resume: bool = False, case_file: Path | None = None) -> dict:
     """Run ``case`` and fill ``out``; returns the summary (also written to summary.json).
 
     With ``resume``, continue the run in ``out`` from its newest checkpoint: the outputs up
     to the checkpoint are kept and the state continues exactly as if never interrupted.
+    ``case_file``, the file the case was read from, is recorded in the summary.
     """
     stepper = build_stepper(case)
     resumed_at = None
@@ -250,6 +252,7 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
     sim.every(case.output.checkpoint_interval or 10 * case.output.interval,
               lambda s: write_checkpoint(out, s.stepper, identity, keep, s.elapsed_wall_s()))
     summary: dict = {}
+    made_by = provenance(case, case_file)
 
     def finish(s: Simulation, outcome: Outcome) -> None:
         if outcome.status == "interrupted" and outcome.whole_step:
@@ -257,16 +260,25 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
         series.close()
         for writer in writers:
             writer.close()
-        summary.update(make_summary(s, outcome))
+        summary.update(make_summary(s, outcome), **made_by)
         write_json(out / "summary.json", summary)
 
     sim.at_end(finish)
-    write_json(out / "summary.json", {"status": "running", "message": "the run is in progress"})
+    write_json(out / "summary.json", {"status": "running", "message": "the run is in progress",
+                                      **made_by})
     sim.run()
     if figures and summary.get("status") != "failed":
         from .plots import plot_run
         plot_run(out)
     return summary
+
+
+def provenance(case: Case, case_file: Path | None) -> dict:
+    """What made a run, so that its summary says it: the program's version, the command line
+    of the process, the case file and the whole case as it ran (overrides applied)."""
+    return {"debrismps": __version__, "command_line": list(sys.argv),
+            "case_file": None if case_file is None else str(Path(case_file).resolve()),
+            "case": case.model_dump(mode="json")}
 
 
 def make_summary(sim: Simulation, outcome: Outcome) -> dict:
@@ -299,6 +311,6 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
         "kernel": {"d0": stepper.kernel.d0, "re": stepper.kernel.re, "n0": stepper.kernel.n0,
                    "lambda": stepper.kernel.lam},
         "machine": {"cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
-                    "python": platform.python_version(), "debrismps": __version__},
+                    "python": platform.python_version()},
     }
 

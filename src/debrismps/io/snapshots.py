@@ -1,12 +1,14 @@
 """Particle snapshots for ParaView: one VTU file per output time plus a PVD index.
 
 The index is rewritten after every snapshot, so a run that stops early still leaves a valid
-series. Open ``particles.pvd`` in ParaView and show the points with the "Point Gaussian"
-representation.
+series. Beside it, ``paraview_view.py`` opens the series in ParaView with the points shown as
+"Point Gaussian" spheres coloured by speed (``paraview --script=paraview_view.py``, or
+``debrismps paraview DIR``).
 """
 
 from __future__ import annotations
 
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -17,6 +19,9 @@ from ..kinds import Kind
 from ..state import ParticleState
 from .files import write_atomic
 
+# ParaView's view of a run, run by ParaView's Python; copied into every run directory.
+VIEW_SCRIPT = Path(__file__).with_name("paraview_view.py")
+
 
 class SnapshotWriter:
     """With ``resume_after``, the snapshots of an earlier run up to that time are kept in the
@@ -26,6 +31,7 @@ class SnapshotWriter:
         self.directory = Path(directory)
         self.interval = interval
         (self.directory / "snapshots").mkdir(parents=True, exist_ok=True)
+        write_view_script(self.directory)
         self.entries: list[tuple[float, str]] = []
         index = self.directory / "particles.pvd"
         if resume_after is not None and index.exists():
@@ -51,6 +57,12 @@ class SnapshotWriter:
             ET.SubElement(collection, "DataSet", timestep=f"{time:.9g}", part="0", file=name)
         write_atomic(self.directory / "particles.pvd",
                      ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n")
+
+
+def write_view_script(directory: Path) -> Path:
+    target = Path(directory) / VIEW_SCRIPT.name
+    shutil.copyfile(VIEW_SCRIPT, target)
+    return target
 
 
 def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
