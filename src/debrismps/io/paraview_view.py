@@ -65,7 +65,7 @@ speed_colours.RescaleTransferFunction(0.0, top_speed)
 GetOpacityTransferFunction("speed").RescaleTransferFunction(0.0, top_speed)
 fluid_display.SetScalarBarVisibility(view, True)
 
-walls, walls_display = particles_of_kind("walls", KIND_WALLS)
+walls_display = particles_of_kind("walls", KIND_WALLS)[1]
 walls_display.ColorArrayName = ["POINTS", ""]  # one solid colour
 walls_display.AmbientColor = walls_display.DiffuseColor = [0.6, 0.6, 0.6]
 walls_display.Opacity = 0.15
