@@ -103,34 +103,47 @@ def test_time_step_limits():
     assert TimeStepLimits(0.01, 22.0, fixed_dt=1e-5)(50.0, 1.0) == 1e-5
 
 
-def channel_stepper(wall: str):
+def channel_stepper(wall: str, numerics: dict | None = None):
     from debrismps.case import parse_case
     from debrismps.run import build_stepper
     case = parse_case({"geometry": {"type": "channel", "length": 0.06, "width": 0.06,
                                     "gap": 0.06, "wall": wall},
                        "particles": {"d0": 0.01}, "rheology": {"kinematic_viscosity": 5e-3},
-                       "gravity": {"magnitude": 0.0}, "time": {"end_time": 0.1}})
+                       "gravity": {"magnitude": 0.0}, "time": {"end_time": 0.1},
+                       "numerics": numerics or {}})
     stepper = build_stepper(case)
     fluid = stepper.state.kind == Kind.FLUID
     stepper.state.velocity[fluid, 0] = 0.1
     return stepper, fluid
 
 
-@pytest.mark.parametrize("wall", ["slip", "noslip"])
-def test_plug_flow_between_slip_and_noslip_plates(wall):
-    # A plug flow between free-slip plates keeps its speed next to the walls (no wall shear);
-    # between no-slip plates the layer next to a wall is slowed by viscosity.
-    stepper, fluid = channel_stepper(wall)
+def plug_flow_after(wall: str, numerics: dict | None = None) -> tuple[float, float]:
+    """Mean u_x next to the lower plate and in the middle after 200 steps of a plug flow at
+    0.1 m/s between plates."""
+    stepper, fluid = channel_stepper(wall, numerics)
     for _ in range(200):
         stepper.step()
     state = stepper.state
     fluid = state.kind == Kind.FLUID
     z = state.position[:, 2]
-    u_near = state.velocity[fluid & (z < 0.01), 0].mean()
-    u_centre = state.velocity[fluid & (z > 0.02) & (z < 0.04), 0].mean()
-    # Sliding over the static wall lattice makes small pressure ripples (~1 % of u here),
-    # far below the viscous wall shear that a no-slip wall adds (~40 % over these steps).
+    return (state.velocity[fluid & (z < 0.01), 0].mean(),
+            state.velocity[fluid & (z > 0.02) & (z < 0.04), 0].mean())
+
+
+@pytest.mark.parametrize("wall", ["slip", "noslip"])
+def test_plug_flow_between_slip_and_noslip_plates(wall):
+    # Between free-slip plates a plug flow keeps its speed to round-off: the walls push along
+    # their normal only, so sliding over their lattice costs nothing. Between no-slip plates
+    # the layer next to a wall is slowed by viscosity (~40 % over these steps).
+    u_near, u_centre = plug_flow_after(wall)
     if wall == "slip":
-        assert abs(u_near - u_centre) < 0.002
+        assert abs(u_near - 0.1) < 1e-12 and abs(u_centre - 0.1) < 1e-12
     else:
         assert u_near < u_centre - 0.01
+
+
+def test_textbook_wall_rules_make_a_slip_plate_rough():
+    # The same plug flow with the textbook's wall rules (along the pair): the wall lattice's
+    # pressure ripples and oblique collisions change the layer next to the plate.
+    u_near, _ = plug_flow_after("slip", {"wall_collision": "pair", "wall_pressure": "pair"})
+    assert abs(u_near - 0.1) > 1e-4
