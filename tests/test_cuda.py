@@ -257,3 +257,71 @@ def test_outflow_on_the_device_matches_cpu():
     assert_same_state(resumed, gpu)
     assert resumed.boundaries[1].removed == outflow_gpu.removed
 
+
+
+@pytest.mark.parametrize("rule", ["normal", "pair"])
+def test_wall_rules_on_the_device_match_cpu(disordered, rule):
+    """Collisions with walls and the pressure gradient's wall terms, by either wall rule, on
+    a disordered block whose lowest layers are walls (tilted normals) with fluid pushed into
+    them: the device kernels against the CPU ones, on the same neighbour list."""
+    from debrismps.collision import WALL_RULES
+    from debrismps.cuda import kernels
+    from debrismps.cuda.device import THREADS, blocks
+    from debrismps.operators.gradient import MIN_PRESSURE
+    from debrismps.solver.passes import collide_and_compress, correct
+    from test_operators import wall_normals_for
+
+    position, domain, kernel, nl = disordered
+    n = len(position)
+    normal = wall_normals_for(position)
+    kind = np.where(np.linalg.norm(normal, axis=1) > 0, Kind.WALL_NOSLIP, Kind.FLUID)
+    kind = kind.astype(np.int8)
+    rng = np.random.default_rng(7)
+    velocity = np.where((kind == Kind.FLUID)[:, None], rng.normal(0.0, 1.0, (n, 3)), 0.0)
+    velocity[:, 2] -= 2.0 * (kind == Kind.FLUID)  # towards the bed
+    limit = 0.9 * kernel.d0
+    wall_rule = WALL_RULES[rule]
+    along = rule == "normal"
+    density, sound_speed, dt = 1000.0, 22.0, 1e-4
+    fluid = np.flatnonzero(kind == Kind.FLUID)
+
+    cpu_velocity = velocity.copy()
+    cpu_density, cpu_pressure = np.zeros(n), np.zeros(n)
+    listed = np.arange(n)
+    collisions = collide_and_compress(position, velocity, kind, normal, nl.start, nl.neighbours,
+                                      kernel.re, kernel.n0, domain.period, limit, 0.2,
+                                      wall_rule, density, sound_speed, listed, cpu_velocity,
+                                      cpu_density, cpu_pressure)
+    assert collisions > 0
+    other = velocity.copy()
+    collide_and_compress(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
+                         kernel.n0, domain.period, limit, 0.2, 1 - wall_rule, density,
+                         sound_speed, listed, other, np.zeros(n), np.zeros(n))
+    assert np.abs(other - cpu_velocity).max() > 1e-3  # collisions with walls took place
+    cpu_position_out, cpu_velocity_out = position.copy(), cpu_velocity.copy()
+    correct(position, cpu_velocity, cpu_pressure, normal, nl.start, nl.neighbours, kernel.re,
+            kernel.n0, domain.period, MIN_PRESSURE, along, density, dt, fluid, cpu_position_out,
+            cpu_velocity_out)
+
+    d = {name: cuda.to_device(array) for name, array in (
+        ("position", position), ("velocity", velocity), ("kind", kind), ("normal", normal),
+        ("active", np.ones(n, dtype=np.bool_)), ("start", nl.start),
+        ("neighbours", nl.neighbours), ("period", domain.period))}
+    velocity_out, number_density = cuda.device_array((n, 3)), cuda.device_array(n)
+    pressure, counts = cuda.device_array(n), cuda.device_array(n, dtype=np.int64)
+    kernels.collide_and_compress[blocks(n), THREADS](
+        d["position"], d["velocity"], d["kind"], d["normal"], d["active"], d["start"],
+        d["neighbours"], kernel.re, kernel.n0, d["period"], limit * limit, 0.2, wall_rule,
+        density, sound_speed, velocity_out, number_density, pressure, counts)
+    position_out, corrected = cuda.device_array((n, 3)), cuda.device_array((n, 3))
+    kernels.correct[blocks(n), THREADS](
+        d["position"], velocity_out, pressure, d["kind"], d["normal"], d["start"],
+        d["neighbours"], kernel.re, kernel.n0, d["period"], MIN_PRESSURE, along, density, dt,
+        position_out, corrected)
+    for cpu_value, device_value in ((cpu_velocity, velocity_out), (cpu_pressure, pressure),
+                                    (cpu_velocity_out, corrected),
+                                    (cpu_position_out, position_out)):
+        host = device_value.copy_to_host()
+        scale = max(float(np.abs(cpu_value).max()), 1e-300)
+        assert float(np.abs(host - cpu_value).max()) / scale <= RELATIVE
+    assert int(counts.copy_to_host().sum()) == collisions
