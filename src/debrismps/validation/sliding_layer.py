@@ -92,13 +92,19 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
             if not key.startswith(bed + "_"):
                 continue
             style = "-" if key.endswith(f"_{base * 1e3:g}mm") else "--"
-            for layer in range(ratios.shape[1]):
-                ax.plot(times, ratios[:, layer], style, lw=1,
-                        label=key.split("_d0_")[1] if layer == 0 else None)
-        ax.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.9", zorder=0)
-        ax.set_title(f"{bed} bed: each layer")
+            layers = ratios.shape[1]
+            for layer in range(layers):
+                unjudged = bed == "noslip" and layer == 0
+                colour = "0.6" if unjudged else plt.cm.viridis(layer / max(layers - 1, 1))
+                ax.plot(times, ratios[:, layer], style, lw=1, color=colour)
+        ax.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.92", zorder=0)
+        ax.set_title(f"{bed} bed")
         ax.set_xlabel("t [s]")
-        ax.legend(title="d0", fontsize=8)
+    handles = [plt.Line2D([], [], color="k", ls="-", label=f"d0 = {base * 1e3:g} mm"),
+               plt.Line2D([], [], color="k", ls="--", label=f"d0 = {base * 5e2:g} mm"),
+               plt.Line2D([], [], color="0.6", label="first layer (not judged)")]
+    axes[1].legend(handles=handles, fontsize=8, title="layers: bed (purple) to top (yellow)",
+                   title_fontsize=8)
     axes[0].set_ylabel("u_x / (g sin θ t)")
     fig.savefig(png, dpi=120)
     plt.close(fig)
