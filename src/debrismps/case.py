@@ -7,6 +7,7 @@ value and what is allowed (``CaseError``), before a single particle is allocated
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import os
 import tomllib
@@ -358,9 +359,9 @@ def _tag_of(model: type[BaseModel]) -> str | None:
     return None
 
 
-def _owner_of(loc: tuple) -> type[BaseModel] | None:
+def _owner_of(loc: tuple, root: type[BaseModel]) -> type[BaseModel] | None:
     """The model that owns the last key of ``loc`` (used to suggest a misspelt key)."""
-    candidates: list[type[BaseModel]] = [Case]
+    candidates: list[type[BaseModel]] = [root]
     for part in loc[:-1]:
         owning = [m for m in candidates if part in m.model_fields]
         if owning:
@@ -372,15 +373,18 @@ def _owner_of(loc: tuple) -> type[BaseModel] | None:
     return candidates[0] if len(candidates) == 1 else None
 
 
-def format_validation_error(error: ValidationError) -> str:
+def format_validation_error(error: ValidationError, root: type[BaseModel] | None = None) -> str:
+    """One line per error: the dotted key, what is wrong, the value given; ``root`` is the
+    model validated (default: a case file)."""
+    root = root or Case
     lines = []
     for item in error.errors():
-        loc = tuple(p for p in item["loc"] if p not in _union_tags())
+        loc = tuple(p for p in item["loc"] if p not in _union_tags(root))
         key = ".".join(str(p) for p in loc) or "(case)"
         value = item.get("input")
         if item["type"] == "extra_forbidden":
             message = "is not a known key"
-            owner = _owner_of(item["loc"])
+            owner = _owner_of(item["loc"], root)
             if owner is not None:
                 close = difflib.get_close_matches(str(loc[-1]), list(owner.model_fields), n=1)
                 allowed = ", ".join(owner.model_fields)
@@ -394,10 +398,10 @@ def format_validation_error(error: ValidationError) -> str:
     return "\n".join(lines)
 
 
-def _union_tags() -> set[str]:
+def _union_tags(root: type[BaseModel]) -> set[str]:
     """Discriminator values, which pydantic puts into error locations."""
     tags = set()
-    for field in Case.model_fields.values():
+    for field in root.model_fields.values():
         members = _models_in(field.annotation)
         if len(members) > 1 or field.discriminator:
             tags.update(t for t in map(_tag_of, members) if t)
@@ -412,6 +416,25 @@ def set_override(raw: dict, dotted: str, value: Any) -> None:
     raw[section][key] = value
 
 
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``section.key=VALUE`` from a command line: the value read as TOML (``0.002``,
+    ``[0.5, 1.0]``, ``true``, ``"sum"``), or else taken as a bare string (``sum``)."""
+    key, equals, value = text.partition("=")
+    key = key.strip()
+    if not equals or key.count(".") != 1 or not all(key.split(".")):
+        raise CaseError(f"--set {text!r}: write section.key=VALUE, e.g. rheology.d_m=0.002")
+    try:
+        return key, tomllib.loads(f"value = {value}")["value"]
+    except tomllib.TOMLDecodeError:
+        return key, value.strip()
+
+
+def format_assignment(key: str, value: Any) -> str:
+    """The ``--set`` argument that ``parse_assignment`` reads back as the same value (JSON
+    numbers, strings, booleans and arrays are TOML too; floats keep every bit)."""
+    return f"{key}={json.dumps(value)}"
+
+
 def parse_case(raw: dict, source: str = "case") -> Case:
     try:
         case = Case.model_validate(raw)
@@ -422,6 +445,12 @@ def parse_case(raw: dict, source: str = "case") -> Case:
 
 
 def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> Case:
+    return parse_case(read_case_table(path, overrides), source=f"case file {str(path)!r}")
+
+
+def read_case_table(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> dict:
+    """The TOML table of a case file with ``overrides`` (dotted keys) applied and the
+    hydrograph path made absolute: everything a case is made from, before validation."""
     path = Path(path)
     if not path.is_file():
         raise CaseError(f"case file {str(path)!r} does not exist or is not a file")
@@ -437,7 +466,7 @@ def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) 
     inflow = raw.get("inflow")
     if isinstance(inflow, dict) and isinstance(inflow.get("hydrograph"), str):
         inflow["hydrograph"] = str((path.parent / inflow["hydrograph"]).resolve())
-    return parse_case(raw, source=f"case file {str(path)!r}")
+    return raw
 
 
 # --- size and memory -----------------------------------------------------------------------

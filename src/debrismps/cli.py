@@ -60,6 +60,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override numerics.backend (cuda: an NVIDIA GPU, docs/gpu.md)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override one case value, e.g. --set rheology.d_m=0.002 (repeatable)")
 
     validate = sub.add_parser("validate", help="run the validation cases against references")
     validate.add_argument("--out", type=Path, required=True, help="output directory")
@@ -88,6 +90,22 @@ def build_parser() -> argparse.ArgumentParser:
                             help="run the cases on the CPU (default) or an NVIDIA GPU")
         series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
         series.add_argument("--quiet", action="store_true", help="no progress line")
+
+    sweep = sub.add_parser("sweep", help="run an ensemble of a case on Dask (docs/sweeps.md)")
+    sweep.add_argument("sweep_file", type=Path, help="sweep file (TOML)")
+    sweep.add_argument("--out", type=Path, required=True,
+                       help="output directory (the same again continues the sweep)")
+    sweep.add_argument("--workers", type=_positive_int,
+                       help="local Dask workers, one member each (default: one per core)")
+    sweep.add_argument("--threads-per-worker", type=_positive_int,
+                       help="numba threads of each member (default: cores / workers)")
+    sweep.add_argument("--scheduler", metavar="ADDRESS",
+                       help="use the Dask cluster at ADDRESS instead of a local one")
+    sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="set a case value in every member (repeatable)")
+    sweep.add_argument("--no-member-figures", action="store_true",
+                       help="members skip their PNG figures (the sweep's are still drawn)")
+    sweep.add_argument("--quiet", action="store_true", help="no progress lines")
 
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
     bench.add_argument("--case", choices=["dam_break", "flume_tsubaki"], default="dam_break",
@@ -121,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
             return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
         if args.command == "profiles":
             return _profiles(args)
+        if args.command == "sweep":
+            return _sweep(args)
         if args.command in ("reproduce", "sensitivity"):
             return _series(args)
         if args.command == "bench":
@@ -180,12 +200,32 @@ def _series(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from .case import parse_assignment
+    from .sweep.runner import run_sweep
+
+    _, unfinished = run_sweep(args.sweep_file, args.out, workers=args.workers,
+                              threads_per_worker=args.threads_per_worker,
+                              scheduler=args.scheduler,
+                              overrides=dict(map(parse_assignment, args.set)),
+                              progress=not args.quiet,
+                              member_figures=not args.no_member_figures)
+    if unfinished:
+        print(f"not completed: {', '.join(unfinished)} (see sweep.csv); run the same command "
+              f"again to continue (completed members are kept)", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    return 0
+
+
 def _run(args) -> int:
-    from .case import load_case
+    from .case import load_case, parse_assignment
     from .run import run_case
 
-    case = load_case(args.case, {"time.end_time": args.end_time, "particles.d0": args.d0,
-                                 "numerics.backend": args.backend})
+    options = {"time.end_time": args.end_time, "particles.d0": args.d0,
+               "numerics.backend": args.backend}
+    overrides = dict(map(parse_assignment, args.set))
+    overrides.update({key: value for key, value in options.items() if value is not None})
+    case = load_case(args.case, overrides)
     if (args.out is None) == (args.resume is None):
         raise CaseError("give --out DIR for a new run, or --resume DIR to continue one")
     if args.resume and args.force:
