@@ -12,8 +12,7 @@ import matplotlib.image
 import pytest
 
 from debrismps.cli import main
-from debrismps.reproduce import (PAPER_CASES, SENSITIVITY_CASES, measurement_times,
-                                 series_case)
+from debrismps.reproduce import PAPER_CASES, measurement_times, series_case
 
 D0 = "0.01"
 END = "0.5"
@@ -113,13 +112,3 @@ def test_measurement_times_follow_the_end_time():
     assert measurement_times(2.0) == [0.5, 1.0, 1.5, 2.0]
     assert measurement_times(0.5) == [0.5]
     assert measurement_times(0.7) == [0.5, 0.7]
-
-
-def test_sensitivity_cases_change_one_choice_each():
-    default = series_case(SENSITIVITY_CASES[0], 0.01, 2.0).rheology
-    assert (default.d_m, default.mu, default.A) == (0.005, 0.75, "coulomb")
-    for entry in SENSITIVITY_CASES[1:]:
-        law = series_case(entry, 0.01, 2.0).rheology
-        changed = [name for name in ("d_m", "mu", "A")
-                   if getattr(law, name) != getattr(default, name)]
-        assert len(changed) == 1, entry.key

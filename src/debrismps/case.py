@@ -380,7 +380,7 @@ def format_validation_error(error: ValidationError, root: type[BaseModel] | None
     lines = []
     for item in error.errors():
         loc = tuple(p for p in item["loc"] if p not in _union_tags(root))
-        key = ".".join(str(p) for p in loc) or "(case)"
+        key = ".".join(str(p) for p in loc) or f"({root.__name__.lower()})"
         value = item.get("input")
         if item["type"] == "extra_forbidden":
             message = "is not a known key"

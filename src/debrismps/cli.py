@@ -1,4 +1,4 @@
-"""The ``debrismps`` command line: run, validate, profiles, reproduce, sensitivity, bench.
+"""The ``debrismps`` command line: run, validate, profiles, reproduce, sensitivity, sweep, bench.
 
 User mistakes (bad case files, bad options, an output directory in the way) end with one
 clear message and exit code 2; a run that fails or is interrupted exits 1 after keeping all
@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     for name, help_text, d0 in (
             ("reproduce", "run the paper's cases (a), (b), (c) and compare with its figures",
              0.005),
-            ("sensitivity", "run case (a) with each choice the paper leaves open changed",
-             0.01)):
+            ("sensitivity", "run case (a) with each choice the paper leaves open changed "
+             "(the sweep examples/sweeps/paper_sensitivity.toml)", 0.01)):
         series = sub.add_parser(name, help=help_text)
         series.add_argument("--out", type=Path, required=True,
                             help="output directory (the same again continues the series)")
@@ -141,7 +141,9 @@ def main(argv: list[str] | None = None) -> int:
             return _profiles(args)
         if args.command == "sweep":
             return _sweep(args)
-        if args.command in ("reproduce", "sensitivity"):
+        if args.command == "sensitivity":
+            return _sensitivity(args)
+        if args.command == "reproduce":
             return _series(args)
         if args.command == "bench":
             from .bench import measure_startup, run_bench
@@ -186,11 +188,10 @@ def _cuda_bench(args) -> int:
 
 
 def _series(args) -> int:
-    from .reproduce import run_reproduction, run_sensitivity
+    from .reproduce import run_reproduction
 
-    runner = run_reproduction if args.command == "reproduce" else run_sensitivity
-    result, unfinished = runner(args.out, args.d0, args.end_time, force=args.force,
-                                progress=not args.quiet, backend=args.backend)
+    result, unfinished = run_reproduction(args.out, args.d0, args.end_time, force=args.force,
+                                          progress=not args.quiet, backend=args.backend)
     if result:
         print(f"wrote the comparison in {args.out}")
     if unfinished:
@@ -204,17 +205,39 @@ def _sweep(args) -> int:
     from .case import parse_assignment
     from .sweep.runner import run_sweep
 
-    _, unfinished = run_sweep(args.sweep_file, args.out, workers=args.workers,
-                              threads_per_worker=args.threads_per_worker,
-                              scheduler=args.scheduler,
-                              overrides=dict(map(parse_assignment, args.set)),
-                              progress=not args.quiet,
-                              member_figures=not args.no_member_figures)
-    if unfinished:
-        print(f"not completed: {', '.join(unfinished)} (see sweep.csv); run the same command "
-              f"again to continue (completed members are kept)", file=sys.stderr)
-        return EXIT_RUN_FAILED
-    return 0
+    result = run_sweep(args.sweep_file, args.out, workers=args.workers,
+                       threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
+                       overrides=dict(map(parse_assignment, args.set)),
+                       progress=not args.quiet, member_figures=not args.no_member_figures)
+    failed = [m["id"] for m in result["members"] if m["status"] == "failed"]
+    stopped = [m["id"] for m in result["members"] if m["status"] not in ("completed", "failed")]
+    if failed:
+        print(f"not completed, failed: {', '.join(failed)} (the reasons are in sweep.csv)",
+              file=sys.stderr)
+    if stopped:
+        print(f"not completed, interrupted: {', '.join(stopped)}; run the same command again "
+              f"to continue (completed members are kept)", file=sys.stderr)
+    return EXIT_RUN_FAILED if failed or stopped else 0
+
+
+def _sensitivity(args) -> int:
+    """The shipped sweep ``paper_sensitivity.toml`` at the options' d0, end time and backend
+    (one member at a time on a GPU)."""
+    import shutil
+    from importlib import resources
+
+    from .case import format_assignment
+
+    if args.force and args.out.is_dir():
+        shutil.rmtree(args.out)
+    sweep_file = resources.files("debrismps") / "examples" / "sweeps" / "paper_sensitivity.toml"
+    with resources.as_file(sweep_file) as path:
+        return _sweep(argparse.Namespace(
+            sweep_file=path, out=args.out, workers=1 if args.backend == "cuda" else None,
+            threads_per_worker=None, scheduler=None, quiet=args.quiet, no_member_figures=False,
+            set=[format_assignment("particles.d0", args.d0),
+                 format_assignment("time.end_time", args.end_time),
+                 format_assignment("numerics.backend", args.backend)]))
 
 
 def _run(args) -> int:

@@ -1,9 +1,9 @@
-"""``debrismps reproduce`` and ``debrismps sensitivity``: the paper's flume, run and compared.
+"""``debrismps reproduce``: the paper's flume, run and compared.
 
 ``reproduce`` runs the paper's three cases (a) Tsubaki law, (b) water, (c) viscous fluid from
 the shipped case files at one resolution, then compares them with the paper's Figures 2 and 3
-(``analysis.reproduction``). ``sensitivity`` runs case (a) with each of the choices the paper
-leaves open (d_m, mu, the A preset) changed one at a time.
+(``analysis.reproduction``). (``sensitivity``, case (a) with each of the choices the paper
+leaves open changed one at a time, is the sweep ``examples/sweeps/paper_sensitivity.toml``.)
 
 Every case runs into its own ordinary run directory under the output directory, so any of
 them can be opened in ParaView or rerun alone. A series is resumable: run the same command
@@ -32,31 +32,16 @@ STATION = 1.2
 
 @dataclass(frozen=True)
 class SeriesCase:
-    key: str  # "a", "b", ... or a sensitivity label
+    key: str  # "a", "b", "c"
     directory: str  # run directory under the output directory
     example: str  # shipped case file
     label: str
-    overrides: tuple[tuple[str, object], ...] = ()
 
 
 PAPER_CASES = (
     SeriesCase("a", "a_tsubaki", "flume_tsubaki", "(a) Tsubaki"),
     SeriesCase("b", "b_water", "flume_water", "(b) water"),
     SeriesCase("c", "c_viscous", "flume_viscous", "(c) viscous"),
-)
-
-# Case (a) with one open choice changed at a time (defaults: d_m = 5 mm, mu = 0.75, coulomb).
-SENSITIVITY_CASES = (
-    SeriesCase("default", "default", "flume_tsubaki", "defaults (d_m 5 mm, mu 0.75, coulomb)"),
-    SeriesCase("d_m=2mm", "d_m_2mm", "flume_tsubaki", "d_m = 2 mm", (("rheology.d_m", 0.002),)),
-    SeriesCase("d_m=1mm", "d_m_1mm", "flume_tsubaki", "d_m = 1 mm", (("rheology.d_m", 0.001),)),
-    SeriesCase("d_m=0.6mm", "d_m_0.6mm", "flume_tsubaki", "d_m = 0.6 mm",
-               (("rheology.d_m", 0.0006),)),
-    SeriesCase("mu=0.5", "mu_0.5", "flume_tsubaki", "mu = 0.5", (("rheology.mu", 0.5),)),
-    SeriesCase("A=collision-angle", "A_collision_angle", "flume_tsubaki",
-               "A = collision-angle", (("rheology.A", "collision-angle"),)),
-    SeriesCase("A=shear-only", "A_shear_only", "flume_tsubaki", "A = shear-only",
-               (("rheology.A", "shear-only"),)),
 )
 
 SETTINGS_FILE = "series.json"
@@ -75,7 +60,6 @@ def series_case(entry: SeriesCase, d0: float, end_time: float, backend: str = "c
     overrides = {"particles.d0": d0, "time.end_time": end_time, "numerics.backend": backend,
                  "measurements.profile_times": times, "measurements.planview_times": times,
                  "measurements.profile_station": STATION}
-    overrides.update(dict(entry.overrides))
     with resources.as_file(path) as file:
         return load_case(file, overrides)
 
@@ -152,21 +136,6 @@ def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
         return {}, unfinished  # interrupted before every case had started: nothing to compare
     settings["numba_threads"] = _threads_used(runs.values(), settings["numba_threads"])
     return write_reproduction(Path(out), runs, settings), unfinished
-
-
-def run_sensitivity(out: Path, d0: float = 0.01, end_time: float = 2.0, *,
-                    force: bool = False, progress: bool = True,
-                    backend: str = "cpu") -> tuple[dict, list[str]]:
-    """Run case (a) with each open choice changed; writes sensitivity.json and .md."""
-    from .analysis.sensitivity import write_sensitivity
-
-    settings = _settings("sensitivity", out, d0, end_time, backend)
-    runs, unfinished = run_series(out, SENSITIVITY_CASES, settings, force=force,
-                                  progress=progress)
-    labels = {e.key: e.label for e in SENSITIVITY_CASES}
-    started = {k: v for k, v in runs.items() if (v / "summary.json").is_file()}
-    settings["numba_threads"] = _threads_used(started.values(), settings["numba_threads"])
-    return write_sensitivity(Path(out), started, labels, settings), unfinished
 
 
 def _threads_used(run_dirs, default):

@@ -15,11 +15,12 @@ METRICS_FIGURE = "metrics_vs_parameters.png"
 HEATMAP_FIGURE = "heatmap.png"
 MISFIT_FIGURE = "misfit.png"
 BEST_PROFILE_FIGURE = "best_profile.png"
+HEATMAPS_PER_ROW = 3
 
 
 def plot_sweep(out: Path, sweep: Sweep, rows: list[dict]) -> list[Path]:
     parameters = sweep.parameter_names()
-    metrics = [m for m in sweep.metrics.columns()]
+    metrics = sweep.metrics.columns()
     if sweep.targets:
         metrics.append("misfit")
     written = []
@@ -76,9 +77,13 @@ def plot_heatmap(rows: list[dict], parameters: list[str], metrics: list[str],
     first, second = parameters
     xs = list(dict.fromkeys(r[first] for r in rows))
     ys = list(dict.fromkeys(r[second] for r in rows))
-    figure, axes = plt.subplots(1, len(metrics), squeeze=False,
-                                figsize=(3.6 * len(metrics), 3.2))
-    for ax, metric in zip(axes[0], metrics):
+    columns = min(HEATMAPS_PER_ROW, len(metrics))
+    rows_of_panels = -(-len(metrics) // columns)
+    figure, axes = plt.subplots(rows_of_panels, columns, squeeze=False,
+                                figsize=(3.8 * columns, 3.2 * rows_of_panels))
+    for ax in axes.flat[len(metrics):]:
+        ax.set_visible(False)
+    for ax, metric in zip(axes.flat, metrics):
         grid = np.full((len(ys), len(xs)), np.nan)
         for r in rows:
             if r.get(metric) is not None:

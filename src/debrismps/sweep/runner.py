@@ -72,9 +72,8 @@ def _dotted(table: dict, key: str) -> Any:
 def run_sweep(path: Path, out: Path, *, workers: int | None = None,
               threads_per_worker: int | None = None, scheduler: str | None = None,
               overrides: dict[str, Any] | None = None, progress: bool = True,
-              member_figures: bool = True) -> tuple[dict, list[str]]:
-    """Run the sweep of ``path`` into ``out``; returns (sweep.json's content, the ids of the
-    members that did not complete)."""
+              member_figures: bool = True) -> dict:
+    """Run the sweep of ``path`` into ``out``; returns sweep.json's content."""
     sweep, base = load_sweep(path, overrides)
     members = expand(sweep, base)
     out = prepare_sweep_dir(out)
@@ -107,10 +106,10 @@ def run_sweep(path: Path, out: Path, *, workers: int | None = None,
               "best": best[0]["id"] if best else None}
     result = write_results(out, rows, header)
     result["figures"] = [p.name for p in plot_sweep(out, sweep, rows)]
-    unfinished = [r["id"] for r in rows if r["status"] != "completed"]
+    completed = sum(r["status"] == "completed" for r in rows)
     _say(progress, f"wrote {out / JSON_FILE}, sweep.csv, sweep.parquet; "
-                   f"{len(rows) - len(unfinished)} of {len(rows)} members completed")
-    return result, unfinished
+                   f"{completed} of {len(rows)} members completed")
+    return result
 
 
 def _kept_status(out: Path, member: Member) -> str | None:

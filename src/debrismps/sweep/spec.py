@@ -145,7 +145,7 @@ class Sweep(Section):
 
 
 def front_column(t: float) -> str:
-    return f"front_m@{float(t):g}"
+    return f"front_m@{float(t)}"
 
 
 def dotted_keys(table: dict) -> dict:
