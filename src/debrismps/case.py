@@ -448,18 +448,24 @@ def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) 
     return parse_case(read_case_table(path, overrides), source=f"case file {str(path)!r}")
 
 
+def read_toml(path: Path, what: str) -> dict:
+    """The table of a TOML file; a missing, non-UTF-8 or malformed file is a CaseError
+    naming ``what`` it should have been."""
+    if not path.is_file():
+        raise CaseError(f"{what} {str(path)!r} does not exist or is not a file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise CaseError(f"{what} {str(path)!r} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as error:
+        raise CaseError(f"{what} {str(path)!r} is not valid TOML: {error}") from None
+
+
 def read_case_table(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> dict:
     """The TOML table of a case file with ``overrides`` (dotted keys) applied and the
     hydrograph path made absolute: everything a case is made from, before validation."""
     path = Path(path)
-    if not path.is_file():
-        raise CaseError(f"case file {str(path)!r} does not exist or is not a file")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise CaseError(f"case file {str(path)!r} is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as error:
-        raise CaseError(f"case file {str(path)!r} is not valid TOML: {error}") from None
+    raw = read_toml(path, "case file")
     for dotted, value in (overrides or {}).items():
         if value is not None:
             set_override(raw, dotted, value)

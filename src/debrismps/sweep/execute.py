@@ -27,10 +27,12 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..case import CaseError
 from ..io.checkpoint import newest_checkpoint
 from ..io.files import read_json
 
 POLL_S = 0.5
+CONNECT_TIMEOUT_S = 20
 FINAL_STATUSES = ("completed", "failed", "interrupted")
 
 
@@ -134,7 +136,12 @@ def dask_client(workers: int, scheduler: str | None) -> Iterator:
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as error:
+            raise CaseError(f"--scheduler {scheduler}: no Dask scheduler answers there "
+                            f"({error})") from None
+        with client:
             yield client
         return
     previous = _ignore_sigint()

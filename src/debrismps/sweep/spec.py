@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..case import (Case, CaseError, Section, _models_in, format_validation_error, parse_case,
-                    read_case_table)
+                    read_case_table, read_toml)
 
 Design = Literal["grid", "one-at-a-time", "latin-hypercube", "members"]
 
@@ -120,7 +119,7 @@ class Sweep(Section):
             if self.samples is None or self.seed is None:
                 raise ValueError('design = "latin-hypercube" needs samples and seed')
         elif self.samples is not None or self.seed is not None:
-            raise ValueError(f'samples and seed are only read with design = "latin-hypercube"')
+            raise ValueError('samples and seed are only read with design = "latin-hypercube"')
         for key, values in self.parameters.items():
             if isinstance(values, Range) and d != "latin-hypercube":
                 raise ValueError(f"parameters.{key}: a range (min, max) needs design = "
@@ -183,14 +182,7 @@ def load_sweep(path: Path, overrides: dict[str, Any] | None = None) -> tuple[Swe
     """The sweep file at ``path`` with ``overrides`` added to its ``[set]``, and its base case
     file; every mistake is a ``CaseError`` naming the key."""
     path = Path(path)
-    if not path.is_file():
-        raise CaseError(f"sweep file {str(path)!r} does not exist or is not a file")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise CaseError(f"sweep file {str(path)!r} is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as error:
-        raise CaseError(f"sweep file {str(path)!r} is not valid TOML: {error}") from None
+    raw = read_toml(path, "sweep file")
     try:
         sweep = Sweep.model_validate(raw)
     except ValidationError as error:
