@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from .case import CaseError
+from .sweep.command import add_sweep_parser
 
 EXIT_USAGE = 2
 EXIT_RUN_FAILED = 1
@@ -91,21 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
         series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
         series.add_argument("--quiet", action="store_true", help="no progress line")
 
-    sweep = sub.add_parser("sweep", help="run an ensemble of a case on Dask (docs/sweeps.md)")
-    sweep.add_argument("sweep_file", type=Path, help="sweep file (TOML)")
-    sweep.add_argument("--out", type=Path, required=True,
-                       help="output directory (the same again continues the sweep)")
-    sweep.add_argument("--workers", type=_positive_int,
-                       help="local Dask workers, one member each (default: one per core)")
-    sweep.add_argument("--threads-per-worker", type=_positive_int,
-                       help="numba threads of each member (default: cores / workers)")
-    sweep.add_argument("--scheduler", metavar="ADDRESS",
-                       help="use the Dask cluster at ADDRESS instead of a local one")
-    sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                       help="set a case value in every member (repeatable)")
-    sweep.add_argument("--no-member-figures", action="store_true",
-                       help="members skip their PNG figures (the sweep's are still drawn)")
-    sweep.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_sweep_parser(sub, _positive_int)
 
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
     bench.add_argument("--case", choices=["dam_break", "flume_tsubaki"], default="dam_break",
@@ -139,10 +126,9 @@ def main(argv: list[str] | None = None) -> int:
             return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
         if args.command == "profiles":
             return _profiles(args)
-        if args.command == "sweep":
-            return _sweep(args)
-        if args.command == "sensitivity":
-            return _sensitivity(args)
+        if args.command in ("sweep", "sensitivity"):
+            from .sweep.command import sweep_command
+            return sweep_command(args)
         if args.command == "reproduce":
             return _series(args)
         if args.command == "bench":
@@ -199,45 +185,6 @@ def _series(args) -> int:
               f"(completed cases are kept)", file=sys.stderr)
         return EXIT_RUN_FAILED
     return 0
-
-
-def _sweep(args) -> int:
-    from .case import parse_assignment
-    from .sweep.runner import run_sweep
-
-    result = run_sweep(args.sweep_file, args.out, workers=args.workers,
-                       threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
-                       overrides=dict(map(parse_assignment, args.set)),
-                       progress=not args.quiet, member_figures=not args.no_member_figures)
-    failed = [m["id"] for m in result["members"] if m["status"] == "failed"]
-    stopped = [m["id"] for m in result["members"] if m["status"] not in ("completed", "failed")]
-    if failed:
-        print(f"not completed, failed: {', '.join(failed)} (the reasons are in sweep.csv)",
-              file=sys.stderr)
-    if stopped:
-        print(f"not completed, interrupted: {', '.join(stopped)}; run the same command again "
-              f"to continue (completed members are kept)", file=sys.stderr)
-    return EXIT_RUN_FAILED if failed or stopped else 0
-
-
-def _sensitivity(args) -> int:
-    """The shipped sweep ``paper_sensitivity.toml`` at the options' d0, end time and backend
-    (one member at a time on a GPU)."""
-    import shutil
-    from importlib import resources
-
-    from .case import format_assignment
-
-    if args.force and args.out.is_dir():
-        shutil.rmtree(args.out)
-    sweep_file = resources.files("debrismps") / "examples" / "sweeps" / "paper_sensitivity.toml"
-    with resources.as_file(sweep_file) as path:
-        return _sweep(argparse.Namespace(
-            sweep_file=path, out=args.out, workers=1 if args.backend == "cuda" else None,
-            threads_per_worker=None, scheduler=None, quiet=args.quiet, no_member_figures=False,
-            set=[format_assignment("particles.d0", args.d0),
-                 format_assignment("time.end_time", args.end_time),
-                 format_assignment("numerics.backend", args.backend)]))
 
 
 def _run(args) -> int:
