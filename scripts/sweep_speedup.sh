@@ -1,16 +1,16 @@
 #!/usr/bin/env bash
 # The speed-up of `debrismps sweep` on this machine: 4 equal members (the smoke base at the
-# smoke grid's first point, differing only in case.name, so each is its own member) as a sweep
-# with 2 workers of 1 thread, against the same 4 cases run one after another with
-# `debrismps run` and 1 thread each. Wall times of the whole commands (start-up, the cluster
-# and figures of neither included: --no-figures / --no-member-figures); run twice, alternating,
-# because a shared machine's load changes.
-#   scripts/sweep_speedup.sh [WORKDIR]
+# smoke grid's first point, run for END_TIME s, default 1.0; differing only in case.name, so
+# each is its own member) as a sweep with 2 workers of 1 thread, against the same 4 cases run
+# one after another with `debrismps run` and 1 thread each. Wall times of the whole commands
+# (process start-ups and the cluster's included, member figures of neither); run twice,
+# alternating, because a shared machine's load changes.
+#   [END_TIME=1.0] scripts/sweep_speedup.sh [WORKDIR]
 set -euo pipefail
 work=${1:-$(mktemp -d)}
 bin=.venv/bin
 base=$PWD/src/debrismps/examples/flume_tsubaki.toml
-sets=(geometry.length=0.6 geometry.side_wall_height=0.1 particles.d0=0.01 time.end_time=0.3
+sets=(geometry.length=0.6 geometry.side_wall_height=0.1 particles.d0=0.01 time.end_time=${END_TIME:-1.0}
       output.interval=0.05 rheology.d_m=0.002 rheology.mu=0.5)
 mkdir -p "$work"
 {

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -75,6 +76,8 @@ def run_process(command: list[str], env: dict, log: Path, stop_file: Path) -> in
     SIGTERM. Returns the exit code (negative: killed by that signal)."""
     signalled = stop_requests(stop_file)
     with open(log, "a") as stream:
+        stream.write(f"$ {shlex.join(command)}\n")  # the member's command, to rerun it alone
+        stream.flush()
         process = subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env,
                                    start_new_session=True)
         while True:
