@@ -27,7 +27,6 @@ from .spec import Metrics, Sweep, Target, front_column
 CSV_FILE = "sweep.csv"
 PARQUET_FILE = "sweep.parquet"
 JSON_FILE = "sweep.json"
-RECORD_COLUMNS = ("status", "reason", "wall_time_s", "particle_steps_per_s", "steps", "run_dir")
 
 
 def member_metrics(run_dir: Path, metrics: Metrics) -> dict[str, Any]:
