@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -145,6 +146,55 @@ def test_a_refused_member_fails_alone(smoke, tmp_path, capsys):
     assert "C = 0.6 must be below C_star = 0.55" in rows[1]["reason"]
     assert rows[0]["id"] in {r["id"] for r in pq.read_table(out / "sweep.parquet").to_pylist()}
     assert not (out / "members" / rows[1]["id"]).exists()
+
+
+def _newest_state(run_dir: Path) -> tuple[int, dict]:
+    """The step of the newest checkpoint and its particle state and time."""
+    newest = max((run_dir / "checkpoints").glob("checkpoint_*.npz"))
+    with np.load(newest) as data:
+        state = {k: data[k] for k in data.files if k.startswith("state.") or k == "stepper.time"}
+    return int(newest.stem.removeprefix("checkpoint_")), state
+
+
+def test_ctrl_c_stops_the_members_and_the_same_command_resumes_them(smoke, tmp_path):
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "debrismps", "sweep", str(SMOKE), "--out", str(out),
+               "--workers", "2", "--threads-per-worker", "1", "--no-member-figures", "--quiet"]
+    # A terminal's Ctrl-C signals the whole foreground process group: so does this.
+    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while len([p for p in out.glob("members/*/timeseries.csv")
+               if len(p.read_text().splitlines()) > 3]) < 2:
+        assert time.monotonic() < deadline and sweep.poll() is None
+        time.sleep(0.2)
+    os.killpg(sweep.pid, signal.SIGINT)
+    assert sweep.wait(timeout=60) == 1
+    assert "interrupted" in sweep.stderr.read()
+    rows = _rows(out)
+    assert {r["status"] for r in rows} == {"interrupted"}
+    started = [r for r in rows if "not started" not in r["reason"]]
+    assert len(started) == 2
+    for row in started:  # each stopped after its step, with a checkpoint of that step
+        summary = json.loads((out / "members" / row["id"] / "summary.json").read_text())
+        assert summary["status"] == "interrupted"
+        assert _newest_state(out / "members" / row["id"])[0] == summary["steps"]
+    assert main(command[3:]) == 0
+    for row in _rows(out):
+        member, uninterrupted = out / "members" / row["id"], smoke[0] / "members" / row["id"]
+        (got_step, got), (want_step, want) = _newest_state(member), _newest_state(uninterrupted)
+        assert got_step == want_step and got.keys() == want.keys()
+        assert all(np.array_equal(got[k], want[k]) for k in want), row["id"]
+        # The stopped run wrote a last row at the stop, kept on resuming (docs/checkpoints.md):
+        # beside it, the rows are those of the run never stopped (dt: time since the last row).
+        rows_got, rows_want = (_rows_without_dt(d / "timeseries.csv")
+                               for d in (member, uninterrupted))
+        assert set(rows_want) <= set(rows_got) and len(rows_got) - len(rows_want) <= 1
+
+
+def _rows_without_dt(path: Path) -> list[str]:
+    lines = path.read_text().splitlines()
+    column = lines[0].split(",").index("dt")
+    return [",".join(c for i, c in enumerate(line.split(",")) if i != column) for line in lines]
 
 
 def test_latin_hypercube_is_reproducible_from_its_seed():
