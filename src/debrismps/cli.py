@@ -1,5 +1,5 @@
 """The ``debrismps`` command line: examples, run, paraview, validate, profiles, reproduce,
-sensitivity, bench.
+sensitivity, sweep, bench.
 
 User mistakes (bad case files, bad options, an output directory in the way) end with one
 clear message and exit code 2; a run that fails or is interrupted exits 1 after keeping all
@@ -16,6 +16,7 @@ from pathlib import Path
 
 from . import __version__
 from .case import CaseError
+from .sweep.command import add_sweep_parser
 
 EXIT_USAGE = 2
 EXIT_RUN_FAILED = 1
@@ -76,6 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override numerics.backend (cuda: an NVIDIA GPU, docs/gpu.md)")
     run.add_argument("--quiet", action="store_true", help="no progress line")
     run.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override one case value, e.g. --set rheology.d_m=0.002 (repeatable)")
 
     paraview = sub.add_parser("paraview", help="open a run's particles in ParaView")
     paraview.add_argument("run_dir", type=Path, metavar="DIR", help="run directory")
@@ -94,8 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     for name, help_text, d0 in (
             ("reproduce", "run the paper's cases (a), (b), (c) and compare with its figures",
              0.005),
-            ("sensitivity", "run case (a) with each choice the paper leaves open changed",
-             0.01)):
+            ("sensitivity", "run case (a) with each choice the paper leaves open changed "
+             "(the sweep examples/sweeps/paper_sensitivity.toml)", 0.01)):
         series = sub.add_parser(name, help=help_text)
         series.add_argument("--out", type=Path, required=True,
                             help="output directory (the same again continues the series)")
@@ -107,6 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
                             help="run the cases on the CPU (default) or an NVIDIA GPU")
         series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
         series.add_argument("--quiet", action="store_true", help="no progress line")
+
+    add_sweep_parser(sub, _positive_int)
 
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
     bench.add_argument("--case", choices=["dam_break", "flume_tsubaki"], default="dam_break",
@@ -144,7 +149,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0 if all(r["passed"] for r in report) else EXIT_RUN_FAILED
         if args.command == "profiles":
             return _profiles(args)
-        if args.command in ("reproduce", "sensitivity"):
+        if args.command in ("sweep", "sensitivity"):
+            from .sweep.command import sweep_command
+            return sweep_command(args)
+        if args.command == "reproduce":
             return _series(args)
         if args.command == "bench":
             from .bench import measure_startup, run_bench
@@ -233,11 +241,10 @@ def _cuda_bench(args) -> int:
 
 
 def _series(args) -> int:
-    from .reproduce import run_reproduction, run_sensitivity
+    from .reproduce import run_reproduction
 
-    runner = run_reproduction if args.command == "reproduce" else run_sensitivity
-    result, unfinished = runner(args.out, args.d0, args.end_time, force=args.force,
-                                progress=not args.quiet, backend=args.backend)
+    result, unfinished = run_reproduction(args.out, args.d0, args.end_time, force=args.force,
+                                          progress=not args.quiet, backend=args.backend)
     if result:
         print(f"wrote the comparison in {args.out}")
     if unfinished:
@@ -248,13 +255,16 @@ def _series(args) -> int:
 
 
 def _run(args) -> int:
-    from .case import load_case
+    from .case import load_case, parse_assignment
     from .run import run_case
     from .shipped_examples import locate_case
 
     case_file, note = locate_case(args.case)
-    case = load_case(case_file, {"time.end_time": args.end_time, "particles.d0": args.d0,
-                                 "numerics.backend": args.backend})
+    options = {"time.end_time": args.end_time, "particles.d0": args.d0,
+               "numerics.backend": args.backend}
+    overrides = dict(map(parse_assignment, args.set))
+    overrides.update({key: value for key, value in options.items() if value is not None})
+    case = load_case(case_file, overrides)
     if (args.out is None) == (args.resume is None):
         raise CaseError("give --out DIR for a new run, or --resume DIR to continue one")
     if args.resume and args.force:
