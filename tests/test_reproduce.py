@@ -45,14 +45,15 @@ def test_json_structure(reproduction):
     assert data["settings"]["d0"] == pytest.approx(0.01)
     assert data["settings"]["end_time"] == pytest.approx(0.5)
     assert data["settings"]["cores"] >= 1
-    for key in ("a", "b", "c"):
+    assert set(data["metrics"]) == {"a", "a_calibrated", "b", "c"}
+    for key in data["metrics"]:
         metrics = data["metrics"][key]
         fronts = {float(t): x for t, x in metrics["front_m"].items()}
         assert 0.0 < fronts[0.5] < 2.0
         assert fronts[1.0] is None and fronts[1.5] is None  # the run ended at 0.5 s
         assert metrics["wall_time_s"] > 0
     findings = data["findings"]
-    assert len(findings) >= 10
+    assert len(findings) >= 10 and len(data["findings_calibrated"]) == len(findings)
     for finding in findings:
         assert set(finding) >= {"id", "text", "paper", "value", "agrees"}
         assert finding["agrees"] in (True, False, None)
@@ -65,8 +66,11 @@ def test_water_runs_ahead_of_the_mixture(reproduction):
     # paper has 1.0 and 0.7. A wrong sign of the stress or a broken inflow reverses this.
     out, _ = reproduction
     cases = json.loads((out / "reproduction.json").read_text())["metrics"]
-    front = {k: {float(t): x for t, x in cases[k]["front_m"].items()}[0.5] for k in "abc"}
+    front = {k: {float(t): x for t, x in cases[k]["front_m"].items()}[0.5] for k in cases}
     assert front["b"] > front["a"] + 0.2
+    # The calibrated grain (0.8 mm, about 1/40 of the literal stress) reached 0.70 m and the
+    # literal 5 mm one 0.44 m at 10 mm (docs/results/backanalysis_d0_10mm).
+    assert front["a_calibrated"] > front["a"] + 0.15
 
 
 def test_report_table(reproduction):
@@ -84,7 +88,7 @@ def test_the_same_command_keeps_completed_cases(reproduction, capsys):
               for e in PAPER_CASES}
     code = main(["reproduce", "--out", str(out), "--d0", D0, "--end-time", END])
     assert code == 0
-    assert capsys.readouterr().out.count("complete, kept") == 3
+    assert capsys.readouterr().out.count("complete, kept") == len(PAPER_CASES)
     after = {e.directory: (out / e.directory / "summary.json").stat().st_mtime_ns
              for e in PAPER_CASES}
     assert after == before

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from debrismps.analysis.reproduction import (
-    DRY, NOT_REACHED, NOT_STEADY, PAPER_FINDINGS, case_metrics, front_at, judge_findings,
-    near_bed_velocity, near_bed_velocity_at_wall, steady_after, surface_velocity,
-    write_reproduction)
+    DRY, NOT_REACHED, NOT_STEADY, PAPER_FINDINGS, _show, case_metrics, front_at, judge_findings,
+    near_bed_velocity, near_bed_velocity_at_wall, resolution_table, steady_after,
+    surface_velocity, write_reproduction)
 from debrismps.io.files import write_json
 from debrismps.plots import plot_planview
 
@@ -249,6 +249,29 @@ def test_write_reproduction_writes_the_comparison(tmp_path):
     assert "(c) viscous" in report
 
 
+def test_the_calibrated_case_is_judged_in_the_place_of_a(tmp_path):
+    slow, fast = 0.5, 1.4  # m/s: the literal (a) stays short of 0.56 m at 0.5 s, the other not
+    runs = {"a": make_run(tmp_path, "a", front_speed=slow),
+            "a_calibrated": make_run(tmp_path, "a_calibrated", front_speed=fast),
+            "b": make_run(tmp_path, "b", front_speed=2.0),
+            "c": make_run(tmp_path, "c")}
+    settings = {"d0": 0.01, "end_time": 2.0, "command": "debrismps reproduce", "cores": 2,
+                "numba_threads": 2}
+    result = write_reproduction(tmp_path / "comparison", runs, settings)
+    literal = {f["id"]: f for f in result["findings"]}
+    calibrated = {f["id"]: f for f in result["findings_calibrated"]}
+    assert literal["a_front_0.5"]["agrees"] is False
+    assert calibrated["a_front_0.5"]["agrees"] is True
+    assert calibrated["a_front_0.5"]["value"] == _show(result["metrics"]["a_calibrated"]
+                                                       ["front_m"]["0.5"], "m")
+    assert calibrated["b_front_0.5"] == literal["b_front_0.5"]  # b and c are the same runs
+    report = (tmp_path / "comparison" / "report.md").read_text()
+    assert "| finding | paper | (a) as written | agrees | (a) calibrated | agrees |" in report
+    assert "(a) calibrated" in report.split("## Per-case numbers")[1]
+    table = resolution_table({"10 mm": tmp_path / "comparison"})
+    assert table.splitlines()[0] == "| finding | paper | 10 mm | 10 mm, (a) calibrated |"
+
+
 def test_plan_view_of_a_single_run_still_works(tmp_path):
     run = make_run(tmp_path, "run", end_time=1.0)
     png = plot_planview(sorted((run / "planview").glob("t_*.npz")), tmp_path / "planview.png")
@@ -256,8 +279,6 @@ def test_plan_view_of_a_single_run_still_works(tmp_path):
 
 
 def test_resolution_table_puts_reproductions_side_by_side(tmp_path):
-    from debrismps.analysis.reproduction import resolution_table
-
     for label, value, agrees in (("coarse", "0.43 m", False), ("fine", "0.70 m", True)):
         folder = tmp_path / label
         folder.mkdir()

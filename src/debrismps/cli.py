@@ -95,8 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
     profiles.add_argument("--png", type=Path, required=True, help="figure to write")
 
     for name, help_text, d0 in (
-            ("reproduce", "run the paper's cases (a), (b), (c) and compare with its figures",
-             0.005),
+            ("reproduce", "run the paper's cases (a) as written and calibrated, (b), (c) and "
+                          "compare with its figures", 0.005),
             ("sensitivity", "run case (a) with each choice the paper leaves open changed "
              "(the sweep examples/sweeps/paper_sensitivity.toml)", 0.01)):
         series = sub.add_parser(name, help=help_text)

@@ -1,7 +1,8 @@
 """``debrismps reproduce``: the paper's flume, run and compared.
 
 ``reproduce`` runs the paper's three cases (a) Tsubaki law, (b) water, (c) viscous fluid from
-the shipped case files at one resolution, then compares them with the paper's Figures 2 and 3
+the shipped case files at one resolution, case (a) twice (as the paper writes it, and
+calibrated: ``flume_tsubaki_calibrated``), then compares them with the paper's Figures 2 and 3
 (``analysis.reproduction``). (``sensitivity``, case (a) with each of the choices the paper
 leaves open changed one at a time, is the sweep ``examples/sweeps/paper_sensitivity.toml``.)
 
@@ -32,7 +33,7 @@ STATION = 1.2
 
 @dataclass(frozen=True)
 class SeriesCase:
-    key: str  # "a", "b", "c"
+    key: str  # "a", "a_calibrated", "b", "c"
     directory: str  # run directory under the output directory
     example: str  # shipped case file
     label: str
@@ -40,6 +41,7 @@ class SeriesCase:
 
 PAPER_CASES = (
     SeriesCase("a", "a_tsubaki", "flume_tsubaki", "(a) Tsubaki"),
+    SeriesCase("a_calibrated", "a_calibrated", "flume_tsubaki_calibrated", "(a) calibrated"),
     SeriesCase("b", "b_water", "flume_water", "(b) water"),
     SeriesCase("c", "c_viscous", "flume_viscous", "(c) viscous"),
 )
@@ -127,7 +129,7 @@ def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, fo
 def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
                      force: bool = False, progress: bool = True,
                      backend: str = "cpu") -> tuple[dict, list[str]]:
-    """Run the paper's three cases and write the comparison; returns (result, unfinished)."""
+    """Run the paper's cases and write the comparison; returns (result, unfinished)."""
     from .analysis.reproduction import write_reproduction
 
     settings = _settings("reproduce", out, d0, end_time, backend)

@@ -3,7 +3,9 @@
 ``case_metrics`` reads one run directory and reduces it to the numbers the paper reports;
 ``PAPER_FINDINGS`` holds the paper's statements as data, each with the rule that judges it;
 ``write_reproduction`` puts the three cases side by side in ``reproduction.json``, ``report.md``
-and two figures laid out like the paper's.
+and two figures laid out like the paper's. Case (a) comes twice: as the paper writes it
+(d_m = 5 mm) and calibrated (``flume_tsubaki_calibrated``); the findings are judged once with
+each in the place of (a), so that the calibration's effect is read from one table.
 
 Everything is read from the files a run writes, so a run that ended early, a station that stayed
 dry or a profile time that was never reached gives ``None`` ("not reached", "no data") instead of
@@ -39,7 +41,9 @@ from ..io.files import read_json, write_atomic, write_json
 from ..io.timeseries import read_timeseries
 from ..plots import nearest_time, plot_planview_groups, plot_profiles, read_profiles
 
-CASE_LABELS = {"a": "(a) Tsubaki", "b": "(b) water", "c": "(c) viscous"}
+CALIBRATED = "a_calibrated"  # the run that takes the place of (a) in the second judgement
+CASE_LABELS = {"a": "(a) Tsubaki", CALIBRATED: "(a) calibrated", "b": "(b) water",
+               "c": "(c) viscous"}
 
 STATION = 1.2  # m, the paper's Figure 3 station
 PROFILE_TIME = 2.0  # s, the paper's Figure 3 time (about uniform flow)
@@ -395,10 +399,19 @@ def judge_findings(metrics: Metrics) -> list[dict]:
     return [finding.judge(metrics) for finding in PAPER_FINDINGS]
 
 
+def judgements(metrics: Metrics) -> dict[str, list[dict]]:
+    """The findings with the literal (a), and with the calibrated run as (a) when there is one."""
+    judged = {"findings": judge_findings(metrics)}
+    if CALIBRATED in metrics:
+        judged["findings_calibrated"] = judge_findings({**metrics, "a": metrics[CALIBRATED]})
+    return judged
+
+
 # --- the comparison files -------------------------------------------------------------------
 
 def write_reproduction(out: Path, runs: dict[str, Path], settings: dict) -> dict:
-    """Compare the runs of cases "a", "b", "c" (keys of ``runs``) with the paper: writes
+    """Compare the runs of cases "a", "b", "c" and optionally "a_calibrated" (keys of ``runs``)
+    with the paper: writes
     reproduction.json, report.md, fig2_planview.png and fig3_profiles.png into ``out`` and
     returns the JSON's content. ``settings`` gives d0, end_time, command, cores and
     numba_threads for the report; optional station and profile_time override the paper's."""
@@ -415,7 +428,7 @@ def write_reproduction(out: Path, runs: dict[str, Path], settings: dict) -> dict
         "station_m": station,
         "profile_time_s": profile_time,
         "metrics": metrics,
-        "findings": judge_findings(metrics),
+        **judgements(metrics),
         "wall_time_s": wall_times,
         "figures": {"planview": PLANVIEW_FIGURE, "profiles": PROFILE_FIGURE},
     }
@@ -455,7 +468,10 @@ def render_report(result: dict) -> str:
     """report.md from the content of reproduction.json alone."""
     settings, metrics = result["settings"], result["metrics"]
     findings = result["findings"]
-    verdicts = [f["agrees"] for f in findings]
+    columns = {"this run": findings}
+    if "findings_calibrated" in result:
+        columns = {"(a) as written": findings,
+                   "(a) calibrated": result["findings_calibrated"]}
     lines = [
         "# Reproduction of Abe, Fujinami & Funaki: the 3-D MPS flume, cases (a)–(c)",
         "",
@@ -463,13 +479,9 @@ def render_report(result: dict) -> str:
         "",
         "## The paper's findings and this run",
         "",
-        "| finding | paper | this run | agrees |",
-        "|---|---|---|---|",
-        *(f"| {f['text']} | {f['paper']} | {f['value']} | {_verdict(f['agrees'])} |"
-          for f in findings),
+        *_findings_table(columns),
         "",
-        (f"{verdicts.count(True)} agree, {verdicts.count(False)} do not, "
-         f"{verdicts.count(None)} cannot be judged from this run."),
+        *(_tally(name, judged) for name, judged in columns.items()),
         "",
         "## Per-case numbers",
         "",
@@ -486,6 +498,24 @@ def render_report(result: dict) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _findings_table(columns: dict[str, list[dict]]) -> list[str]:
+    """One row per finding, a value-and-verdict column pair per judgement."""
+    names = list(columns)
+    header = "| finding | paper | " + " | ".join(f"{n} | agrees" for n in names) + " |"
+    rows = [header, "|---|---|" + "---|---|" * len(names)]
+    for index, finding in enumerate(columns[names[0]]):
+        cells = [f"{judged[index]['value']} | {_verdict(judged[index]['agrees'])}"
+                 for judged in columns.values()]
+        rows.append(f"| {finding['text']} | {finding['paper']} | " + " | ".join(cells) + " |")
+    return rows
+
+
+def _tally(name: str, findings: list[dict]) -> str:
+    verdicts = [f["agrees"] for f in findings]
+    return (f"- {name}: {verdicts.count(True)} agree, {verdicts.count(False)} do not, "
+            f"{verdicts.count(None)} cannot be judged from this run.")
 
 
 def _criteria(station: float, findings: list[dict]) -> list[str]:
@@ -559,14 +589,17 @@ def resolution_table(reproductions: dict[str, Path]) -> str:
     holding reproduction.json, e.g. one per d0): which conclusions hold at which resolution."""
     results = {label: read_json(Path(folder) / JSON_FILE) for label, folder in
                reproductions.items()}
-    labels = list(results)
-    header = "| finding | paper | " + " | ".join(labels) + " |"
-    lines = [header, "|---|---|" + "---|" * len(labels)]
-    first = next(iter(results.values()), {})
-    for index, finding in enumerate(first.get("findings", [])):
+    columns = {}  # column label -> findings; a calibrated judgement gets a column of its own
+    for label, result in results.items():
+        columns[label] = result.get("findings", [])
+        if "findings_calibrated" in result:
+            columns[f"{label}, (a) calibrated"] = result["findings_calibrated"]
+    header = "| finding | paper | " + " | ".join(columns) + " |"
+    lines = [header, "|---|---|" + "---|" * len(columns)]
+    first = next(iter(columns.values()), [])
+    for index, finding in enumerate(first):
         cells = []
-        for label in labels:
-            found = results[label].get("findings", [])
+        for found in columns.values():
             mine = found[index] if index < len(found) else None
             cells.append(NO_DATA if mine is None else
                          f"{mine['value']} ({_verdict(mine['agrees'])})")
