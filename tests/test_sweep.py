@@ -291,3 +291,31 @@ def test_set_values_read_back_bit_for_bit():
     assert parse_assignment(f"rheology.mu={value!r}")[1] == value
     with pytest.raises(CaseError, match="section.key=VALUE"):
         parse_assignment("d_m=0.002")
+
+
+def test_a_heat_map_takes_list_valued_parameters(tmp_path):
+    from debrismps.sweep.figures import plot_heatmap
+
+    gauges = ([0.3, 1.2], [0.6, 1.2])
+    rows = [{"measurements.gauges": g, "rheology.mu": mu, "front_m@0.5": 0.5 + i + mu}
+            for i, g in enumerate(gauges) for mu in (0.5, 0.75)]
+    png = plot_heatmap(rows, ["measurements.gauges", "rheology.mu"], ["front_m@0.5"],
+                       tmp_path / "heatmap.png")
+    assert png.stat().st_size > 5000
+
+
+def test_ctrl_c_while_the_results_are_written_exits_without_a_traceback(
+        smoke, monkeypatch, capsys):
+    import debrismps.sweep.runner as runner
+
+    out, _ = smoke
+    before = (out / "sweep.csv").read_bytes()
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "write_results", interrupted)
+    assert main(["sweep", str(SMOKE), "--out", str(out), "--quiet"]) == 130
+    error = capsys.readouterr().err
+    assert "run the same command again" in error and "Traceback" not in error
+    assert (out / "sweep.csv").read_bytes() == before  # the old table is whole

@@ -13,6 +13,7 @@ from importlib import resources
 from pathlib import Path
 
 EXIT_NOT_COMPLETED = 1
+EXIT_INTERRUPTED = 130  # the shell's code for a run stopped by SIGINT
 
 
 def add_sweep_parser(sub, positive_int) -> None:
@@ -41,10 +42,18 @@ def sweep_command(args) -> int:
     from ..case import parse_assignment
     from .runner import run_sweep
 
-    result = run_sweep(args.sweep_file, args.out, workers=args.workers,
-                       threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
-                       overrides=dict(map(parse_assignment, args.set)),
-                       progress=not args.quiet, member_figures=not args.no_member_figures)
+    try:
+        result = run_sweep(args.sweep_file, args.out, workers=args.workers,
+                           threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
+                           overrides=dict(map(parse_assignment, args.set)),
+                           progress=not args.quiet, member_figures=not args.no_member_figures)
+    except KeyboardInterrupt:
+        # The members stop on the first Ctrl-C (``execute``); one that comes later, while the
+        # tables and figures are written, leaves the members as they are: the tables are
+        # replaced whole or not at all, and the same command writes them all again.
+        print(f"interrupted; the members in {args.out} are kept: run the same command again "
+              f"to continue and to write the results", file=sys.stderr)
+        return EXIT_INTERRUPTED
     failed = [m["id"] for m in result["members"] if m["status"] == "failed"]
     stopped = [m["id"] for m in result["members"] if m["status"] not in ("completed", "failed")]
     if failed:

@@ -75,8 +75,9 @@ def plot_metrics(rows: list[dict], parameters: list[str], metrics: list[str],
 def plot_heatmap(rows: list[dict], parameters: list[str], metrics: list[str],
                  png_path: Path) -> Path:
     first, second = parameters
-    xs = list(dict.fromkeys(r[first] for r in rows))
-    ys = list(dict.fromkeys(r[second] for r in rows))
+    # A value may be a list (a hydrograph, a set of times): cells are found by its text.
+    xs = list(dict.fromkeys(str(r[first]) for r in rows))
+    ys = list(dict.fromkeys(str(r[second]) for r in rows))
     columns = min(HEATMAPS_PER_ROW, len(metrics))
     rows_of_panels = -(-len(metrics) // columns)
     figure, axes = plt.subplots(rows_of_panels, columns, squeeze=False,
@@ -87,14 +88,14 @@ def plot_heatmap(rows: list[dict], parameters: list[str], metrics: list[str],
         grid = np.full((len(ys), len(xs)), np.nan)
         for r in rows:
             if r.get(metric) is not None:
-                grid[ys.index(r[second]), xs.index(r[first])] = r[metric]
+                grid[ys.index(str(r[second])), xs.index(str(r[first]))] = r[metric]
         image = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
         for (yi, xi), value in np.ndenumerate(grid):
             if np.isfinite(value):
                 ax.text(xi, yi, f"{value:.3g}", ha="center", va="center", fontsize=7,
                         color="white")
-        ax.set_xticks(range(len(xs)), [str(x) for x in xs], fontsize=7)
-        ax.set_yticks(range(len(ys)), [str(y) for y in ys], fontsize=7)
+        ax.set_xticks(range(len(xs)), xs, fontsize=7)
+        ax.set_yticks(range(len(ys)), ys, fontsize=7)
         ax.set_xlabel(first)
         ax.set_ylabel(second)
         ax.set_title(metric, fontsize=9)

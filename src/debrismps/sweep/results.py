@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -96,7 +97,9 @@ def write_results(out: Path, rows: list[dict], header: dict) -> dict:
     """sweep.csv, sweep.parquet and sweep.json; returns the JSON's content."""
     columns = list(dict.fromkeys(c for row in rows for c in row))
     table = {c: column_values(rows, c) for c in columns}
-    pq.write_table(pa.table(table), out / PARQUET_FILE)
+    partial = out / f".{PARQUET_FILE}.partial"  # replaced whole, like the other two
+    pq.write_table(pa.table(table), partial)
+    os.replace(partial, out / PARQUET_FILE)
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(columns)
