@@ -17,7 +17,7 @@ import numpy as np
 
 from debrismps.bench import dam_break_case
 from debrismps.case import load_case, parse_case
-from debrismps.run import build_stepper
+from debrismps.solver.backends import make_stepper
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 STEPS = 400
@@ -29,7 +29,7 @@ RUNS = {
 
 
 def final_state(make) -> dict:
-    stepper = build_stepper(make())
+    stepper = make_stepper(make())
     for _ in range(STEPS):
         stepper.step()
     s = stepper.state

@@ -14,7 +14,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 from debrismps.domain import Domain  # noqa: E402
-from debrismps.neighbors import NeighbourList  # noqa: E402
+from debrismps.neighbours import NeighbourList  # noqa: E402
 from debrismps.operators import KernelConstants  # noqa: E402
 
 

@@ -20,13 +20,14 @@ pytestmark = pytest.mark.skipif(not usable, reason=f"no CUDA device nor simulato
 if usable:
     from numba import cuda
 
-    from debrismps.cuda import CudaExplicitMPS, build_cuda_stepper
+    from debrismps.cuda import CudaExplicitMPS
     from debrismps.cuda.neighbours import DeviceNeighbourList
     from debrismps.cuda.scan import Scan
     from debrismps.cuda.sort import CountingSort
     from debrismps.kinds import Kind
-    from debrismps.neighbors import NeighbourList
-    from debrismps.run import build_stepper
+    from debrismps.neighbours import NeighbourList
+    from debrismps.solver.assemble import assemble
+    from debrismps.solver.backends import make_stepper
     from debrismps.solver.simulation import Simulation
 
 # The device sums each particle's neighbours with the CPU's per-particle functions, so the
@@ -80,8 +81,8 @@ def assert_same_state(cpu, gpu):
 
 
 def step_both(case, steps):
-    cpu = build_stepper(case)
-    gpu = build_cuda_stepper(case)
+    cpu = make_stepper(case)
+    gpu = CudaExplicitMPS(assemble(case))
     assert_same_state(cpu, gpu)
     for _ in range(steps):
         assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
@@ -125,11 +126,8 @@ def test_simulation_checkpoint_and_restore():
     """The stepper runs under ``Simulation``; its checkpoint continues exactly as the run
     did, and is the CPU stepper's format (the CPU stepper resumes it)."""
     case = tiny_slope_layer()
-    if "backend" in type(case.numerics).model_fields:  # the case can ask for the device
-        gpu = build_stepper(tiny_slope_layer(**{"numerics.backend": "cuda"}))
-        assert isinstance(gpu, CudaExplicitMPS)
-    else:
-        gpu = build_cuda_stepper(case)
+    gpu = make_stepper(tiny_slope_layer(**{"numerics.backend": "cuda"}))
+    assert isinstance(gpu, CudaExplicitMPS)
     sim = Simulation(gpu, stop_time=1.5 * gpu.next_dt(), max_speed=22.0, max_particles=10_000)
     assert sim.run().status == "completed"
     assert gpu.counters.steps == 2
@@ -140,7 +138,7 @@ def test_simulation_checkpoint_and_restore():
     gpu.step()
     assert gpu.counters.steps == 3
     np.testing.assert_array_equal(gpu.state.position, uninterrupted)
-    cpu = build_stepper(case)
+    cpu = make_stepper(case)
     cpu.restore(data)
     cpu.step()
     assert_same_state(cpu, gpu)
@@ -194,13 +192,13 @@ def both_from(case, change):
     """A CPU stepper of ``case`` whose state and boundaries ``change(stepper)`` altered (then
     sorted and listed), and its device twin with boundaries of its own."""
     import copy
-    cpu = build_stepper(case)
+    import dataclasses
+    cpu = make_stepper(case)
     change(cpu)
     cpu._rebuild()
     cpu._update_density()  # as the device stepper does when it is made
-    gpu = CudaExplicitMPS(cpu.state, cpu.domain, cpu.kernel, cpu.rheology, cpu.model,
-                          cpu.limits, skin=cpu.neighbour_list.skin / cpu.kernel.d0,
-                          time=cpu.time, boundaries=tuple(copy.deepcopy(cpu.boundaries)))
+    gpu = CudaExplicitMPS(dataclasses.replace(cpu.parts,
+                                              boundaries=copy.deepcopy(tuple(cpu.boundaries))))
     assert_same_state(cpu, gpu)
     return cpu, gpu
 
@@ -210,7 +208,7 @@ def test_inflow_on_the_device_matches_cpu():
     released into the flume and a new slice is added at its back."""
     from debrismps.boundaries.inflow import Inflow
     case = tiny_flume(0.0)
-    shift = 0.01 - 0.5 * build_stepper(case).next_dt() * case.inflow.velocity
+    shift = 0.01 - 0.5 * make_stepper(case).next_dt() * case.inflow.velocity
 
     def move_conveyor(stepper):
         inlet = stepper.state.kind == Kind.INLET
@@ -251,7 +249,7 @@ def test_outflow_on_the_device_matches_cpu():
     # No rebuild for the retirement (the skin test may still ask for one).
     assert gpu.neighbour_list.builds - builds[1] == cpu.neighbour_list.builds - builds[0]
     data = gpu.checkpoint_state()
-    resumed = build_stepper(case)
+    resumed = make_stepper(case)
     resumed.restore(data)
     assert math.isclose(resumed.step(), gpu.step(), rel_tol=1e-12)
     assert_same_state(resumed, gpu)
@@ -264,11 +262,12 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
     """Collisions with walls and the pressure gradient's wall terms, by either wall rule, on
     a disordered block whose lowest layers are walls (tilted normals) with fluid pushed into
     them: the device kernels against the CPU ones, on the same neighbour list."""
-    from debrismps.collision import WALL_RULES
+    from debrismps.physics.collision import WALL_RULES
     from debrismps.cuda import kernels
     from debrismps.cuda.device import THREADS, blocks
     from debrismps.operators.gradient import MIN_PRESSURE
-    from debrismps.solver.passes import collide_and_compress, correct
+    from debrismps.physics.pressure_gradient import correct
+    from debrismps.solver.passes import collide_and_compress
     from test_operators import wall_normals_for
 
     position, domain, kernel, nl = disordered

@@ -155,12 +155,12 @@ def test_outflow_retires_particles_without_a_rebuild(monkeypatch):
     # next rebuild, against the same with a rebuild at every retirement (which drops them at
     # once). The flow must be the same to round-off, with fewer rebuilds.
     from debrismps.boundaries.outflow import Outflow
-    from debrismps.run import build_stepper
+    from debrismps.solver.backends import make_stepper
 
     def run(rebuild_at_outflow):
         case = load_case(EXAMPLES / "flume_tsubaki.toml",
                          {"particles.d0": D0, "geometry.initial_depth": 0.05})
-        stepper = build_stepper(case)
+        stepper = make_stepper(case)
         outflow = next(b for b in stepper.boundaries if isinstance(b, Outflow))
         if rebuild_at_outflow:
             plain = outflow.apply

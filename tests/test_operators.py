@@ -7,8 +7,8 @@ import pytest
 from debrismps.kinds import Kind
 from debrismps.operators import (add_viscous_acceleration, gradient, laplacian_scalar,
                                  number_density, tensor_divergence, velocity_gradient)
-from debrismps.operators.divergence import FORMS as DIV_FORMS
-from debrismps.operators.gradient import FORMS
+from debrismps.operators.divergence import DIVERGENCE_FORMS
+from debrismps.operators.gradient import GRADIENT_FORMS
 
 # Same sums in another order: agreement to round-off of the largest term.
 RTOL = 1e-10
@@ -38,14 +38,14 @@ def wall_normals_for(position):
 
 
 @pytest.mark.parametrize("along_wall_normals", [False, True])
-@pytest.mark.parametrize("form", list(FORMS))
+@pytest.mark.parametrize("form", list(GRADIENT_FORMS))
 def test_gradient_forms(disordered, form, along_wall_normals):
     position, domain, kernel, nl = disordered
     field = np.sin(40 * position[:, 0]) + position[:, 2] ** 2 * 50
     normal = wall_normals_for(position)
     out = np.empty((len(position), 3))
     gradient(position, field, normal, nl.start, nl.neighbours, kernel.re, kernel.n0,
-             domain.period, FORMS[form], along_wall_normals, out)
+             domain.period, GRADIENT_FORMS[form], along_wall_normals, out)
     expected = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form,
                                normal if along_wall_normals else None)
     assert close(out, expected)
@@ -104,7 +104,7 @@ def test_viscous_acceleration_with_walls(disordered):
     assert close(out, ref)
 
 
-@pytest.mark.parametrize("form", list(DIV_FORMS))
+@pytest.mark.parametrize("form", list(DIVERGENCE_FORMS))
 def test_tensor_divergence_with_walls(disordered, form):
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position, nl)
@@ -112,7 +112,7 @@ def test_tensor_divergence_with_walls(disordered, form):
     tensor = np.random.default_rng(9).normal(size=(len(position), 3, 3))
     out = np.empty((len(position), 3))
     tensor_divergence(position, tensor, kind, normal, nl.start, nl.neighbours, kernel.re,
-                      kernel.n0, domain.period, DIV_FORMS[form], out)
+                      kernel.n0, domain.period, DIVERGENCE_FORMS[form], out)
     assert close(out, oracle.tensor_divergence(position, tensor, kind, normal, domain.period,
                                                kernel.re, kernel.n0, form))
 

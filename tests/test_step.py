@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from debrismps.collision import collision_impulse, wall_collision_impulse
 from debrismps.domain import Domain
 from debrismps.kinds import Kind
 from debrismps.operators import KernelConstants
+from debrismps.physics.collision import collision_impulse, wall_collision_impulse
 from debrismps.rheology import Newtonian
-from debrismps.solver.stepper import ExplicitMPS, FluidModel
+from debrismps.solver.parts import FluidModel, Parts
+from debrismps.solver.stepper import ExplicitMPS
 from debrismps.solver.timestep import TimeStepLimits
 from debrismps.state import ParticleState
 
@@ -61,8 +62,8 @@ def lone_particles(positions, velocities=None, dt=1e-3):
     domain = Domain((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
     kernel = KernelConstants.for_lattice(0.01)
     model = FluidModel(1000.0, 22.0, (0.0, 0.0, -9.81))
-    return ExplicitMPS(state, domain, kernel, Newtonian(1e-6), model,
-                       TimeStepLimits(0.01, 22.0, fixed_dt=dt))
+    return ExplicitMPS(Parts(state, domain, kernel, Newtonian(1e-6), model,
+                             TimeStepLimits(0.01, 22.0, fixed_dt=dt)))
 
 
 def test_isolated_particle_falls_freely():
@@ -105,13 +106,13 @@ def test_time_step_limits():
 
 def channel_stepper(wall: str, numerics: dict | None = None):
     from debrismps.case import parse_case
-    from debrismps.run import build_stepper
+    from debrismps.solver.backends import make_stepper
     case = parse_case({"geometry": {"type": "channel", "length": 0.06, "width": 0.06,
                                     "gap": 0.06, "wall": wall},
                        "particles": {"d0": 0.01}, "rheology": {"kinematic_viscosity": 5e-3},
                        "gravity": {"magnitude": 0.0}, "time": {"end_time": 0.1},
                        "numerics": numerics or {}})
-    stepper = build_stepper(case)
+    stepper = make_stepper(case)
     fluid = stepper.state.kind == Kind.FLUID
     stepper.state.velocity[fluid, 0] = 0.1
     return stepper, fluid

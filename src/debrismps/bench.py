@@ -32,7 +32,7 @@ import numba
 
 from .case import estimate_particles, load_case, parse_case
 from .kinds import Kind
-from .run import build_stepper
+from .solver.backends import make_stepper
 
 COLUMN = 0.1
 CASES = ("dam_break", "flume_tsubaki")
@@ -110,7 +110,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
     chosen = bench_case(case, particles, d0, rheology)
     baseline_mib = _peak_memory_mib()  # interpreter, numpy, numba: before any particle
     compile_started = time.perf_counter()
-    stepper = build_stepper(chosen)
+    stepper = make_stepper(chosen)
     for _ in range(warmup):
         stepper.step()
     warm_s = time.perf_counter() - compile_started
@@ -166,8 +166,8 @@ _STARTUP_SCRIPT = """
 import time
 started = time.perf_counter()
 from debrismps.bench import bench_case
-from debrismps.run import build_stepper
-stepper = build_stepper(bench_case({case!r}, 5000, rheology={rheology!r}))
+from debrismps.solver.backends import make_stepper
+stepper = make_stepper(bench_case({case!r}, 5000, rheology={rheology!r}))
 stepper.step()
 print(time.perf_counter() - started)
 """

@@ -25,10 +25,8 @@ import numba
 from .case import Case, CaseError, load_case
 from .io.checkpoint import newest_checkpoint
 from .io.files import read_json, write_json
+from .paper import PLANVIEW_TIMES, PROFILE_TIME, STATION
 
-FIGURE_TIMES = (0.5, 1.0, 1.5, 2.0)  # the paper's plan-view times; its profile is at 2.0 s
-PROFILE_TIME = 2.0
-STATION = 1.2
 
 
 @dataclass(frozen=True)
@@ -51,7 +49,7 @@ SETTINGS_FILE = "series.json"
 
 def measurement_times(end_time: float) -> list[float]:
     """The paper's figure times up to the end, and the end itself if it comes earlier."""
-    times = {t for t in FIGURE_TIMES if t <= end_time + 1e-9}
+    times = {t for t in PLANVIEW_TIMES if t <= end_time + 1e-9}
     times.add(min(PROFILE_TIME, end_time))
     return sorted(times)
 

@@ -1,14 +1,13 @@
 """From a validated case to a finished run directory.
 
-``build_stepper`` turns a case into an ``ExplicitMPS`` stepper; ``run_case`` wires it to the
-output writers (snapshots, time series, summary, figures) and runs it. A run is a pure function
+``run_case`` makes the case's stepper (``solver.backends``), wires it to the output writers
+(snapshots, time series, summary, figures) and runs it. A run is a pure function
 of its case: nothing here reads global state, but for the command line that the summary records.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 import platform
 import shutil
@@ -22,77 +21,18 @@ from . import __version__
 from .analysis.front import front_position
 from .analysis.gauges import gauge_reading, velocity_profile
 from .boundaries import Inflow, Outflow
-from .kinds import Kind
 from .case import Case, CaseError, estimate_particles
-from .geometry import build
 from .io.checkpoint import checkpoint_case, newest_checkpoint, read_checkpoint, write_checkpoint
 from .io.files import write_json
 from .io.snapshots import SnapshotWriter
 from .io.timeseries import TimeSeriesWriter
-from .operators.kernel import KernelConstants
+from .kinds import Kind
 from .progress import ProgressDisplay
-from .operators.divergence import FORMS as DIVERGENCE_FORMS
-from .rheology import Newtonian, Rheology, Tsubaki, TsubakiParameters
-from .rheology.tsubaki import stress_coefficient, tensor_coefficients
+from .solver.backends import make_stepper
 from .solver.simulation import Outcome, Simulation
-from .solver.stepper import ExplicitMPS, FluidModel
-from .solver.timestep import TimeStepLimits
 
 TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "released",
                       "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
-
-
-def build_rheology(case: Case) -> Rheology:
-    law = case.rheology
-    if law.law == "newtonian":
-        return Newtonian(law.kinematic_viscosity)
-    a_xz, a_xx, a_zz = tensor_coefficients(law.A, law.mu, law.A_custom)
-    d_m = law.d_m if law.d_m is not None else case.particles.d0
-    return Tsubaki(TsubakiParameters(
-        k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
-        a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
-        background_viscosity=law.background_viscosity, form=DIVERGENCE_FORMS[law.stress_pair],
-        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf,
-        shear=law.shear))
-
-
-def build_boundaries(case: Case, state):
-    """Inflow and outflow of a flume; returns (state with the inlet conveyor, boundaries)."""
-    if case.inflow is None:
-        return state, ()
-    d0 = case.particles.d0
-    width = round(case.geometry.width / d0) * d0
-    length = round(case.geometry.length / d0) * d0
-    inflow = Inflow(case.inflow_hydrograph(), case.inflow.velocity, width, d0,
-                    layers=case.inflow.layers)
-    state = state.extended(inflow.initial_particles(first_id=state.size))
-    return state, (inflow, Outflow(length))
-
-
-def build_stepper(case: Case) -> ExplicitMPS:
-    if case.numerics.backend == "cuda":
-        return _cuda_stepper(case)
-    state, domain = build(case)
-    state, boundaries = build_boundaries(case, state)
-    d0 = case.particles.d0
-    n = case.numerics
-    kernel = KernelConstants.for_lattice(d0, case.particles.re)
-    model = FluidModel(density=case.bulk_density(), sound_speed=n.sound_speed,
-                       body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
-                       collision_distance=n.collision_distance, restitution=n.restitution,
-                       wall_collision=n.wall_collision, wall_pressure=n.wall_pressure)
-    limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
-                            n.courant_viscous, n.fixed_dt)
-    return ExplicitMPS(state, domain, kernel, build_rheology(case), model, limits,
-                       skin=n.neighbour_skin, boundaries=boundaries)
-
-
-def _cuda_stepper(case: Case):
-    """The same solver on an NVIDIA GPU (docs/gpu.md); without a usable GPU (or the CUDA
-    simulator) ``build_cuda_stepper`` stops with a CaseError that says why."""
-    from .cuda import build_cuda_stepper
-
-    return build_cuda_stepper(case)
 
 
 def prepare_output(out: Path, force: bool) -> Path:
@@ -131,7 +71,7 @@ def measure(sim: Simulation, dt: float = 0.0) -> dict:
             "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
 
 
-def boundary(stepper: ExplicitMPS, kind: type):
+def boundary(stepper, kind: type):
     return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
 
 
@@ -211,7 +151,7 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
     to the checkpoint are kept and the state continues exactly as if never interrupted.
     ``case_file``, the file the case was read from, is recorded in the summary.
     """
-    stepper = build_stepper(case)
+    stepper = make_stepper(case)
     resumed_at = None
     wall_before = 0.0
     if resume:

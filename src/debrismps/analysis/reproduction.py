@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.files import read_json, write_atomic, write_json
+from ..paper import FLUME_LENGTH, FRONT_TIMES, PLANVIEW_TIMES, PROFILE_TIME, STATION
 from ..io.timeseries import read_timeseries
 from ..plots import nearest_time, plot_planview_groups, plot_profiles, read_profiles
 
@@ -45,10 +46,6 @@ CALIBRATED = "a_calibrated"  # the run that takes the place of (a) in the second
 CASE_LABELS = {"a": "(a) Tsubaki", CALIBRATED: "(a) calibrated", "b": "(b) water",
                "c": "(c) viscous"}
 
-STATION = 1.2  # m, the paper's Figure 3 station
-PROFILE_TIME = 2.0  # s, the paper's Figure 3 time (about uniform flow)
-FRONT_TIMES = (0.5, 1.0, 1.5)  # s, the times the paper's Figure 2 text names
-PLANVIEW_TIMES = (0.5, 1.0, 1.5, 2.0)  # s, the paper's Figure 2 panels
 
 # A recorded profile or gauge reading counts as "at" a requested time within this; the
 # recorders write at the requested times, so this only absorbs time-step rounding.
@@ -58,7 +55,6 @@ STEADY_TOLERANCE = 0.10
 STEADY_SMOOTHING = 0.1  # s: readings are averaged over this before the band is applied
 # A layer with fewer particles than this fraction of the median layer is splash, not flow.
 SPLASH_FRACTION = 0.5
-FLUME_LENGTH = 2.0  # m, used only if a run's case.json does not give one
 
 REPORT_FILE = "report.md"
 JSON_FILE = "reproduction.json"
@@ -448,7 +444,7 @@ def plot_planview_comparison(runs: dict[str, Path], png_path: Path,
     groups = [(_label(case), _planviews_at(Path(run_dir), times)) for case, run_dir in runs.items()]
     lengths = [read_json(Path(run_dir) / "case.json").get("geometry", {}).get("length")
                for run_dir in runs.values()]
-    length = max([x for x in lengths if x] + [0.0]) or FLUME_LENGTH
+    length = max([x for x in lengths if x] + [0.0]) or FLUME_LENGTH  # case.json has none
     return plot_planview_groups(groups, png_path, x_range=(0.0, length), dpi=100,
                                 title="Speed of the fluid particles in plan (x–y)")
 

@@ -6,7 +6,8 @@ import json
 import time
 
 from ..bench import bench_case, timed_steps
-from .build import build_cuda_stepper
+from ..solver.assemble import assemble
+from .stepper import CudaExplicitMPS
 
 
 def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
@@ -21,7 +22,7 @@ def run_cuda_bench(particles: int = 100_000, steps: int = 50, warmup: int = 10,
     """
     started = time.perf_counter()
     chosen = bench_case(case, particles, d0, rheology)
-    stepper = build_cuda_stepper(chosen)
+    stepper = CudaExplicitMPS(assemble(chosen))
     for _ in range(warmup):
         stepper.step()
     warm_s = time.perf_counter() - started

@@ -18,15 +18,11 @@ from numba import cuda, float64
 from ..boundaries.inflow import release_at
 from ..boundaries.outflow import retire_at
 from ..kinds import FLUID, REMOVED
-from ..neighbors import displacement_at
+from ..neighbours import displacement_at
 from ..operators.laplacian import viscous_acceleration_at
 from ..rheology.tsubaki import capped_shear_rate_at, is_stressed_at, tsubaki_acceleration_at
-from ..solver.passes import (
-    collide_and_compress_at,
-    correct_at,
-    fluid_speed2_at,
-    predict_at,
-)
+from ..physics.pressure_gradient import correct_at
+from ..solver.passes import collide_and_compress_at, fluid_speed2_at, predict_at
 from .device import THREADS, shared
 
 # Slots of the per-step summary.

@@ -1,4 +1,4 @@
-"""The Verlet neighbour list on the device, built like ``debrismps.neighbors.NeighbourList``.
+"""The Verlet neighbour list on the device, built like ``debrismps.neighbours.NeighbourList``.
 
 The same cell grid (half-cutoff cells), the same candidate search (``scan_cells_at``, which
 runs ``_scan_range`` of the CPU build) and the same rule for which fixed particles get a list,
@@ -23,7 +23,7 @@ from numba import cuda
 
 from ..domain import Domain
 from ..kinds import FLUID, INLET, REMOVED
-from ..neighbors import COUNT, FILL, MARK, CellGrid, cell_of, pack_slip_last, scan_cells_at
+from ..neighbours import COUNT, FILL, MARK, CellGrid, cell_of, pack_slip_last, scan_cells_at
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill

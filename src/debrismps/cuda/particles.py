@@ -16,7 +16,7 @@ from numba import cuda
 
 from ..domain import Domain
 from ..kinds import FLUID, REMOVED
-from ..neighbors import cell_of
+from ..neighbours import cell_of
 from ..state import ParticleState
 from .device import THREADS, blocks, shared
 from .sort import CountingSort

@@ -19,22 +19,14 @@ from numba import cuda
 from ..boundaries.inflow import Inflow
 from ..boundaries.outflow import Outflow, parking_offset
 from ..case import CaseError
-from ..domain import Domain
 from ..kinds import Kind
-from ..neighbors import skin_may_close, spread_of_displacements
-from ..operators.gradient import FORMS
+from ..neighbours import skin_may_close, spread_of_displacements
+from ..operators.gradient import GRADIENT_FORMS
 from ..operators.kernel import DIMENSIONS, KernelConstants
 from ..rheology import Newtonian, Rheology, Tsubaki
 from ..rheology.base import Neighbourhood
-from ..solver.stepper import (
-    PHASES,
-    ExplicitMPS,
-    FluidModel,
-    StepCounters,
-    restore_stepper,
-    stepper_checkpoint,
-)
-from ..solver.timestep import TimeStepLimits
+from ..solver.parts import Parts
+from ..solver.stepper import PHASES, StepCounters, restore_stepper, stepper_checkpoint
 from ..state import ParticleState
 from . import kernels
 from .device import SIMULATED, THREADS, blocks, require_device
@@ -147,23 +139,21 @@ class CudaExplicitMPS:
     """Advances a particle state in time on a CUDA device; the CPU ``ExplicitMPS``'s
     interface and results (to round-off)."""
 
-    def __init__(self, state: ParticleState, domain: Domain, kernel: KernelConstants,
-                 rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
-                 skin: float = 0.3, time: float = 0.0, boundaries: tuple = ()):
+    def __init__(self, parts: Parts):
         self.device = require_device()
-        self.domain = domain
-        self.kernel = kernel
-        self.rheology = rheology
-        self.model = model
-        self.limits = limits
-        self.time = time
-        self.boundaries = list(boundaries)
+        self.domain = domain = parts.domain
+        self.kernel = kernel = parts.kernel
+        self.rheology = rheology = parts.rheology
+        self.model = model = parts.model
+        self.limits = parts.limits
+        self.time = parts.time
+        self.boundaries = list(parts.boundaries)
         self._inflow, self._outflow = _open_boundaries(self.boundaries)
         self.counters = StepCounters()
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
         self.last_dt = 0.0
-        self.form = FORMS[model.pressure_gradient]
-        self.neighbour_list = DeviceNeighbourList(domain, kernel.re, skin * kernel.d0)
+        self.form = GRADIENT_FORMS[model.pressure_gradient]
+        self.neighbour_list = DeviceNeighbourList(domain, kernel.re, parts.skin * kernel.d0)
         self._parking = parking_offset(domain.length, self.neighbour_list.cutoff)
         self._reorder = Reorder(domain, self.neighbour_list.grid)
         self._law = _device_rheology(rheology, kernel)
@@ -172,18 +162,10 @@ class CudaExplicitMPS:
         self._summary = cuda.device_array(kernels.SUMMARY_SIZE)
         self._summary_host = np.zeros(kernels.SUMMARY_SIZE)
         self._clock = _PhaseClock(7)
-        self._load(state)
+        self._load(parts.state)
         self._rebuild()
         self._update_density()
         self._measure()
-
-    @classmethod
-    def from_stepper(cls, stepper: ExplicitMPS) -> CudaExplicitMPS:
-        """The device twin of a CPU stepper at its current time (its state, case and law)."""
-        return cls(stepper.state, stepper.domain, stepper.kernel, stepper.rheology,
-                   stepper.model, stepper.limits,
-                   skin=stepper.neighbour_list.skin / stepper.kernel.d0, time=stepper.time,
-                   boundaries=tuple(stepper.boundaries))
 
     # --- the state on the host -------------------------------------------------------------
 

@@ -14,7 +14,7 @@ from .wall_rules import neighbour_stress
 
 DIFFERENCE = 0
 SUM = 1
-FORMS = {"difference": DIFFERENCE, "sum": SUM}
+DIVERGENCE_FORMS = {"difference": DIFFERENCE, "sum": SUM}
 
 
 @njit(inline="always", fastmath=True, cache=True)

@@ -27,7 +27,7 @@ MIN_PRESSURE = 1
 SUM = 2
 SUM_MINUS_MIN = 3
 
-FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum": SUM,
+GRADIENT_FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum": SUM,
          "sum_minus_min": SUM_MINUS_MIN}
 
 

@@ -14,7 +14,7 @@ from ..kinds import WALL_SLIP
 @njit(inline="always", cache=True)
 def slip_neighbours_from(kind, neighbours, first, last):
     """Where the free-slip wall neighbours begin in ``neighbours[first:last]``: a list built
-    with the kinds holds them last (``neighbors.NeighbourList.build``), so the kernels take
+    with the kinds holds them last (``neighbours.NeighbourList.build``), so the kernels take
     ``[first, split)`` without the mirror and ``[split, last)`` with it."""
     k = last
     while k > first and kind[neighbours[k - 1]] == WALL_SLIP:

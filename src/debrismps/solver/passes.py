@@ -1,4 +1,5 @@
-"""The three particle passes of one explicit MPS step (METHOD §2), each a numba kernel.
+"""The prediction and the fused collision-and-density pass of one explicit MPS step (METHOD §2),
+each a numba kernel; the pressure-gradient correction is ``physics.pressure_gradient``.
 
 Each kernel visits one particle per iteration and gathers from its neighbours; it reads one
 set of arrays and writes another, so the result does not depend on the visiting order.
@@ -9,12 +10,11 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..collision import impulse_from
-from ..equation_of_state import pressure_from_number_density
 from ..kinds import FLUID, INLET
-from ..operators.gradient import gradient_at
 from ..operators.kernel import weight
 from ..operators.pair import lesser, pair_vector
+from ..physics.collision import impulse_from
+from ..physics.equation_of_state import pressure_from_number_density
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -107,34 +107,6 @@ def collide_and_compress(position, velocity, kind, normal, start, neighbours, re
                                 velocity_out, number_density, pressure, collisions, t,
                                 targets[t])
     return collisions.sum()
-
-
-@njit(inline="always", fastmath=True, cache=True)
-def correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
-               along_wall_normals, density, dt, position_out, velocity_out, i):
-    """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
-    gx, gy, gz = gradient_at(position, pressure, normal, start, neighbours, re, n0, period,
-                             form, along_wall_normals, i)
-    ax = -gx / density
-    ay = -gy / density
-    az = -gz / density
-    velocity_out[i, 0] = velocity[i, 0] + dt * ax
-    velocity_out[i, 1] = velocity[i, 1] + dt * ay
-    velocity_out[i, 2] = velocity[i, 2] + dt * az
-    position_out[i, 0] = position[i, 0] + dt * dt * ax
-    position_out[i, 1] = position[i, 1] + dt * dt * ay
-    position_out[i, 2] = position[i, 2] + dt * dt * az
-
-
-@njit(parallel=True, fastmath=True, cache=True)
-def correct(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
-            along_wall_normals, density, dt, targets, position_out, velocity_out):
-    """Steps 6-7 (``correct_at``) for the particles ``targets`` (fluid); the output arrays
-    must already hold x* and u* for every other particle."""
-    for t in prange(targets.shape[0]):
-        correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period,
-                   form, along_wall_normals, density, dt, position_out, velocity_out,
-                   targets[t])
 
 
 @njit(inline="always", cache=True)  # no fastmath: it must see NaN and infinity

@@ -12,38 +12,16 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ..collision import WALL_RULES
-from ..domain import Domain
 from ..kinds import Kind
-from ..neighbors import NeighbourList
-from ..operators.gradient import FORMS
-from ..operators.kernel import KernelConstants
-from ..rheology.base import Neighbourhood, Rheology
+from ..neighbours import NeighbourList
+from ..operators.gradient import GRADIENT_FORMS
+from ..physics.pressure_gradient import correct
+from ..rheology.base import Neighbourhood
 from ..state import ParticleState
-from .passes import collide_and_compress, correct, fluid_speed_stats, predict
-from .timestep import TimeStepLimits
+from .parts import Parts
+from .passes import collide_and_compress, fluid_speed_stats, predict
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
-
-
-@dataclass(frozen=True)
-class FluidModel:
-    density: float
-    sound_speed: float
-    body_force: tuple[float, float, float]
-    pressure_gradient: str = "min_pressure"
-    collision_distance: float = 0.9  # in d0
-    restitution: float = 0.2
-    wall_collision: str = "normal"  # collision.WALL_RULES
-    wall_pressure: str = "normal"  # "normal": wall neighbours push along their wall normal
-
-    @property
-    def wall_rule(self) -> int:
-        return WALL_RULES[self.wall_collision]
-
-    @property
-    def along_wall_normals(self) -> bool:
-        return self.wall_pressure == "normal"
 
 
 @dataclass
@@ -58,26 +36,32 @@ class StepCounters:
 class ExplicitMPS:
     """Advances a particle state in time; holds nothing but the state and its work arrays."""
 
-    def __init__(self, state: ParticleState, domain: Domain, kernel: KernelConstants,
-                 rheology: Rheology, model: FluidModel, limits: TimeStepLimits,
-                 skin: float = 0.3, time: float = 0.0, boundaries: tuple = ()):
-        self.state = state
-        self.domain = domain
-        self.kernel = kernel
-        self.rheology = rheology
-        self.model = model
-        self.limits = limits
-        self.time = time
-        self.neighbour_list = NeighbourList(domain, kernel.re, skin * kernel.d0)
+    def __init__(self, parts: Parts):
+        self.state = parts.state
+        self.domain = parts.domain
+        self.kernel = parts.kernel
+        self.rheology = parts.rheology
+        self.model = parts.model
+        self.limits = parts.limits
+        self.time = parts.time
+        self.neighbour_list = NeighbourList(self.domain, self.kernel.re,
+                                            parts.skin * self.kernel.d0)
         self.counters = StepCounters()
-        self.body_force = np.asarray(model.body_force, dtype=np.float64)
-        self.form = FORMS[model.pressure_gradient]
+        self.body_force = np.asarray(self.model.body_force, dtype=np.float64)
+        self.form = GRADIENT_FORMS[self.model.pressure_gradient]
         # Open boundaries (inflow, outflow): each has ``apply(stepper) -> bool``, called after
         # every step; True means it added, removed or re-kinded particles.
-        self.boundaries = list(boundaries)
+        self.boundaries = list(parts.boundaries)
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
         self._rebuild()
         self._update_density()
+
+    @property
+    def parts(self) -> Parts:
+        """The parts of this stepper now: a backend makes its twin at this state and time."""
+        return Parts(self.state, self.domain, self.kernel, self.rheology, self.model,
+                     self.limits, tuple(self.boundaries),
+                     skin=self.neighbour_list.skin / self.kernel.d0, time=self.time)
 
     # --- bookkeeping ------------------------------------------------------------------------
 

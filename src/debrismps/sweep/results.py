@@ -20,8 +20,8 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..analysis.reproduction import (FRONT_TIMES, PAPER_FINDINGS, PROFILE_TIME, STATION,
-                                     case_metrics, time_key)
+from ..analysis.reproduction import PAPER_FINDINGS, case_metrics, time_key
+from ..paper import FRONT_TIMES, PROFILE_TIME, STATION
 from ..io.files import read_json, write_atomic, write_json
 from .spec import Metrics, Sweep, Target, front_column
 

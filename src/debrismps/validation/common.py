@@ -11,7 +11,7 @@ import numpy as np
 
 from ..case import Case, parse_case
 from ..progress import ProgressDisplay
-from ..run import build_stepper
+from ..solver.backends import make_stepper
 from ..solver.simulation import Simulation
 
 
@@ -44,7 +44,7 @@ def example_case(name: str, overrides: dict | None = None) -> Case:
 
 
 def simulation_for(case: Case, progress: bool) -> Simulation:
-    stepper = build_stepper(case)
+    stepper = make_stepper(case)
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     return Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
                       progress=display)

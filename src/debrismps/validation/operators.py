@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 
 from ..domain import Domain  # noqa: E402
 from ..geometry.lattice import cell_centres  # noqa: E402
-from ..neighbors import NeighbourList  # noqa: E402
+from ..neighbours import NeighbourList  # noqa: E402
 from ..operators import (KernelConstants, gradient, laplacian_scalar,  # noqa: E402
                          tensor_divergence, velocity_gradient)
 from ..operators.gradient import DIFFERENCE  # noqa: E402

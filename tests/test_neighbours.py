@@ -3,7 +3,7 @@ import pytest
 from oracle import neighbour_sets
 
 from debrismps.domain import Domain
-from debrismps.neighbors import NeighbourList
+from debrismps.neighbours import NeighbourList
 
 
 def lists_as_sets(nl):

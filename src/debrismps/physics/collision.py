@@ -15,7 +15,7 @@ collision (docs/method.md, "Walls without numerical friction").
 
 from numba import njit
 
-from .kinds import WALL_NOSLIP, WALL_SLIP
+from ..kinds import WALL_NOSLIP, WALL_SLIP
 
 WALL_PAIR = 0
 WALL_NORMAL = 1

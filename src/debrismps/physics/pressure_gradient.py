@@ -1,0 +1,38 @@
+"""The pressure-gradient correction of one explicit MPS step (METHOD §2, steps 6-7).
+
+u = u* - dt grad(p)/rho and x = x* + dt (u - u*) for every fluid particle, with the MPS
+gradient of ``operators.gradient`` in the form the case chooses (``numerics.pressure_gradient``)
+and, with ``wall_pressure = "normal"``, wall neighbours pushing along their wall's normal.
+"""
+
+from numba import njit, prange
+
+from ..operators.gradient import gradient_at
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
+               along_wall_normals, density, dt, position_out, velocity_out, i):
+    """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
+    gx, gy, gz = gradient_at(position, pressure, normal, start, neighbours, re, n0, period,
+                             form, along_wall_normals, i)
+    ax = -gx / density
+    ay = -gy / density
+    az = -gz / density
+    velocity_out[i, 0] = velocity[i, 0] + dt * ax
+    velocity_out[i, 1] = velocity[i, 1] + dt * ay
+    velocity_out[i, 2] = velocity[i, 2] + dt * az
+    position_out[i, 0] = position[i, 0] + dt * dt * ax
+    position_out[i, 1] = position[i, 1] + dt * dt * ay
+    position_out[i, 2] = position[i, 2] + dt * dt * az
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def correct(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
+            along_wall_normals, density, dt, targets, position_out, velocity_out):
+    """Steps 6-7 (``correct_at``) for the particles ``targets`` (fluid); the output arrays
+    must already hold x* and u* for every other particle."""
+    for t in prange(targets.shape[0]):
+        correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period,
+                   form, along_wall_normals, density, dt, position_out, velocity_out,
+                   targets[t])

@@ -1,0 +1,65 @@
+"""From a validated case to the parts of a solver, for either backend.
+
+``assemble(case)`` builds what a stepper is made of: the particle state (geometry, and the
+inlet conveyor of an inflow), the domain, the kernel constants, the constitutive law, the fluid
+model, the time-step limits, the open boundaries and the neighbour-list skin. A backend
+(``solver.backends``) makes its stepper from these parts alone, so both backends start from
+the very same state.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..boundaries import Inflow, Outflow
+from ..case import Case
+from ..geometry import build
+from ..operators.divergence import DIVERGENCE_FORMS
+from ..operators.kernel import KernelConstants
+from ..rheology import Newtonian, Rheology, Tsubaki, TsubakiParameters
+from ..rheology.tsubaki import stress_coefficient, tensor_coefficients
+from ..state import ParticleState
+from .parts import FluidModel, Parts
+from .timestep import TimeStepLimits
+
+
+def assemble(case: Case) -> Parts:
+    state, domain = build(case)
+    state, boundaries = build_boundaries(case, state)
+    d0 = case.particles.d0
+    n = case.numerics
+    model = FluidModel(density=case.bulk_density(), sound_speed=n.sound_speed,
+                       body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
+                       collision_distance=n.collision_distance, restitution=n.restitution,
+                       wall_collision=n.wall_collision, wall_pressure=n.wall_pressure)
+    limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
+                            n.courant_viscous, n.fixed_dt)
+    return Parts(state, domain, KernelConstants.for_lattice(d0, case.particles.re),
+                 build_rheology(case), model, limits, boundaries, skin=n.neighbour_skin)
+
+
+def build_rheology(case: Case) -> Rheology:
+    law = case.rheology
+    if law.law == "newtonian":
+        return Newtonian(law.kinematic_viscosity)
+    a_xz, a_xx, a_zz = tensor_coefficients(law.A, law.mu, law.A_custom)
+    d_m = law.d_m if law.d_m is not None else case.particles.d0
+    return Tsubaki(TsubakiParameters(
+        k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
+        a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
+        background_viscosity=law.background_viscosity, form=DIVERGENCE_FORMS[law.stress_pair],
+        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf,
+        shear=law.shear))
+
+
+def build_boundaries(case: Case, state: ParticleState) -> tuple[ParticleState, tuple]:
+    """Inflow and outflow of a flume; returns (state with the inlet conveyor, boundaries)."""
+    if case.inflow is None:
+        return state, ()
+    d0 = case.particles.d0
+    width = round(case.geometry.width / d0) * d0
+    length = round(case.geometry.length / d0) * d0
+    inflow = Inflow(case.inflow_hydrograph(), case.inflow.velocity, width, d0,
+                    layers=case.inflow.layers)
+    state = state.extended(inflow.initial_particles(first_id=state.size))
+    return state, (inflow, Outflow(length))

@@ -1,0 +1,32 @@
+"""The backends: each makes a stepper from the parts ``assemble`` built (``BACKENDS``).
+
+A stepper advances the state (``step``) and answers what the time loop, the output writers
+and the checkpoints ask of it; both backends give the same answers to round-off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..case import Case
+from .assemble import assemble
+from .parts import Parts
+from .stepper import ExplicitMPS
+
+
+def _cuda(parts: Parts):
+    # Imported when asked for: numba.cuda is slow to import and the CPU never needs it.
+    from ..cuda.stepper import CudaExplicitMPS
+
+    return CudaExplicitMPS(parts)
+
+
+BACKENDS: dict[str, Callable[[Parts], object]] = {
+    "cpu": ExplicitMPS,
+    "cuda": _cuda,  # docs/gpu.md; without a usable GPU (or the simulator) a CaseError says why
+}
+
+
+def make_stepper(case: Case):
+    """The stepper of ``case`` on the backend it names (``numerics.backend``)."""
+    return BACKENDS[case.numerics.backend](assemble(case))

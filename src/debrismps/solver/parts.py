@@ -1,0 +1,47 @@
+"""What a stepper is made of (``Parts``) and the fluid's model constants (``FluidModel``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..domain import Domain
+from ..operators.kernel import KernelConstants
+from ..physics.collision import WALL_RULES
+from ..rheology.base import Rheology
+from ..state import ParticleState
+from .timestep import TimeStepLimits
+
+
+@dataclass(frozen=True)
+class FluidModel:
+    density: float
+    sound_speed: float
+    body_force: tuple[float, float, float]
+    pressure_gradient: str = "min_pressure"
+    collision_distance: float = 0.9  # in d0
+    restitution: float = 0.2
+    wall_collision: str = "normal"  # physics.collision.WALL_RULES
+    wall_pressure: str = "normal"  # "normal": wall neighbours push along their wall normal
+
+    @property
+    def wall_rule(self) -> int:
+        return WALL_RULES[self.wall_collision]
+
+    @property
+    def along_wall_normals(self) -> bool:
+        return self.wall_pressure == "normal"
+
+
+@dataclass(frozen=True)
+class Parts:
+    """What a stepper is made of; ``time`` is where it starts."""
+
+    state: ParticleState
+    domain: Domain
+    kernel: KernelConstants
+    rheology: Rheology
+    model: FluidModel
+    limits: TimeStepLimits
+    boundaries: tuple = ()
+    skin: float = 0.3  # of the neighbour list, in d0
+    time: float = 0.0

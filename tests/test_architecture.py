@@ -1,0 +1,89 @@
+"""The package's shape: no import circle (lazy imports inside functions included), and the
+run of a case kept apart from the making of its solver."""
+
+import ast
+import subprocess
+import sys
+from importlib import resources
+from pathlib import Path
+
+PACKAGE = Path(str(resources.files("debrismps")))
+
+
+def _modules() -> dict[str, tuple[Path, bool]]:
+    found = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = ["debrismps", *path.relative_to(PACKAGE).with_suffix("").parts]
+        is_package = parts[-1] == "__init__"
+        found[".".join(parts[:-1] if is_package else parts)] = (path, is_package)
+    return found
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the package's modules it imports anywhere in its text (``from a import b``
+    counts as an import of ``a.b`` where that is a module)."""
+    modules = _modules()
+    graph = {}
+    for name, (path, is_package) in modules.items():
+        here = name.split(".") if is_package else name.split(".")[:-1]
+        targets = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                base = here[:len(here) - node.level + 1] if node.level else []
+                origin = ".".join(base + ([node.module] if node.module else []))
+                for alias in node.names:
+                    child = f"{origin}.{alias.name}"
+                    targets.add(child if child in modules else origin)
+            elif isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+        graph[name] = {t for t in targets if t in modules and t != name}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    state, path, found = {}, [], []
+
+    def visit(node):
+        state[node] = "open"
+        path.append(node)
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == "open":
+                found.append(path[path.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt)
+        path.pop()
+        state[node] = "done"
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node)
+    return found
+
+
+def test_no_import_circle():
+    graph = import_graph()
+    assert "debrismps.solver.backends" in graph["debrismps.run"]  # the graph is read at all
+    assert cycles(graph) == []
+
+
+def test_a_circle_is_found():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(graph) == [["a", "b", "c", "a"]]
+
+
+def test_run_makes_no_solver():
+    """``run`` asks ``solver.backends`` for the stepper; what a stepper is made of is built
+    in ``solver.assemble`` alone."""
+    run = import_graph()["debrismps.run"]
+    for builder in ("debrismps.geometry", "debrismps.solver.stepper", "debrismps.solver.parts",
+                    "debrismps.solver.assemble", "debrismps.cuda", "debrismps.rheology"):
+        assert not any(m == builder or m.startswith(builder + ".") for m in run), builder
+
+
+def test_the_cpu_path_does_not_load_the_cuda_backend():
+    code = ("import sys, debrismps.cli, debrismps.run, debrismps.solver.backends; "
+            "print(sorted(m for m in sys.modules if m.startswith(('debrismps.cuda', "
+            "'numba.cuda'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"
