@@ -22,6 +22,7 @@ if usable:
 
     from debrismps.cuda import CudaExplicitMPS
     from debrismps.cuda.neighbours import DeviceNeighbourList
+    from debrismps.io.checkpoint import checkpoint_data, restore
     from debrismps.cuda.scan import Scan
     from debrismps.cuda.sort import CountingSort
     from debrismps.kinds import Kind
@@ -131,15 +132,15 @@ def test_simulation_checkpoint_and_restore():
     sim = Simulation(gpu, stop_time=1.5 * gpu.next_dt(), max_speed=22.0, max_particles=10_000)
     assert sim.run().status == "completed"
     assert gpu.counters.steps == 2
-    data = gpu.checkpoint_state()
+    data = checkpoint_data(gpu)
     gpu.step()
     uninterrupted = np.array(gpu.state.position)
-    gpu.restore(data)
+    restore(gpu, data)
     gpu.step()
     assert gpu.counters.steps == 3
     np.testing.assert_array_equal(gpu.state.position, uninterrupted)
     cpu = make_stepper(case)
-    cpu.restore(data)
+    restore(cpu, data)
     cpu.step()
     assert_same_state(cpu, gpu)
 
@@ -248,9 +249,9 @@ def test_outflow_on_the_device_matches_cpu():
     assert np.count_nonzero(gpu.state.kind == Kind.REMOVED) == 6
     # No rebuild for the retirement (the skin test may still ask for one).
     assert gpu.neighbour_list.builds - builds[1] == cpu.neighbour_list.builds - builds[0]
-    data = gpu.checkpoint_state()
+    data = checkpoint_data(gpu)
     resumed = make_stepper(case)
-    resumed.restore(data)
+    restore(resumed, data)
     assert math.isclose(resumed.step(), gpu.step(), rel_tol=1e-12)
     assert_same_state(resumed, gpu)
     assert resumed.boundaries[1].removed == outflow_gpu.removed

@@ -200,3 +200,20 @@ def test_resume_with_particles_retired_at_the_outflow(tmp_path, monkeypatch):
     b = read_checkpoint(newest_checkpoint(tmp_path / "cut"))
     for name in FIELDS + ("state.number_density",):
         assert np.array_equal(a[name], b[name]), name
+
+
+def test_the_checkpoint_sections_and_their_keys():
+    """The file's keys are the sections' (``io.checkpoint``): changing one breaks the resume
+    of every checkpoint written before, so the set is pinned here."""
+    from debrismps.io.checkpoint import checkpoint_data
+    from debrismps.solver.backends import make_stepper
+
+    stepper = make_stepper(flume_case(0.01))
+    keys = set(checkpoint_data(stepper))
+    state = {f"state.{name}" for name in ("position", "velocity", "kind", "normal", "pressure",
+                                          "number_density", "id")}
+    own = {f"stepper.{name}" for name in ("time", "counters", "list_reference", "list_builds")}
+    rheology = {"rheology.capped_total", "rheology.max_shear_rate"}
+    boundaries = {k for k in keys if k.startswith(("boundary0.", "boundary1."))}
+    assert keys == state | own | rheology | boundaries
+    assert {k.split(".")[0] for k in boundaries} == {"boundary0", "boundary1"}  # in, out

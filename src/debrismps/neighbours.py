@@ -265,8 +265,9 @@ def skin_may_close(spread: float, advance: float, skin: float) -> bool:
     return 2.0 * (spread + advance) >= skin
 
 
-class NeighbourList:
-    """Verlet list of all pairs within ``re + skin``, rebuilt when the skin may be closed."""
+class ListGeometry:
+    """What a Verlet list of either backend is built on: the domain, the cutoff re + skin and
+    the cell grid of that cutoff."""
 
     def __init__(self, domain: Domain, re: float, skin: float):
         self.domain = domain
@@ -275,6 +276,13 @@ class NeighbourList:
         self.cutoff = re + skin
         self.grid = CellGrid.for_domain(domain, self.cutoff)
         self.period = domain.period
+
+
+class NeighbourList(ListGeometry):
+    """Verlet list of all pairs within ``re + skin``, rebuilt when the skin may be closed."""
+
+    def __init__(self, domain: Domain, re: float, skin: float):
+        super().__init__(domain, re, skin)
         self.start = np.zeros(1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int32)
         self.reference = np.zeros((0, 3))

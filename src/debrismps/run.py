@@ -15,24 +15,18 @@ import sys
 from pathlib import Path
 
 import numba
-import numpy as np
 
 from . import __version__
-from .analysis.front import front_position
-from .analysis.gauges import gauge_reading, velocity_profile
 from .boundaries import Inflow, Outflow
 from .case import Case, CaseError, estimate_particles
-from .io.checkpoint import checkpoint_case, newest_checkpoint, read_checkpoint, write_checkpoint
+from .io.checkpoint import (Checkpointer, checkpoint_case, newest_checkpoint, read_checkpoint,
+                            restore)
 from .io.files import write_json
-from .io.snapshots import SnapshotWriter
-from .io.timeseries import TimeSeriesWriter
-from .kinds import Kind
+from .io.outputs import Gauges, PlanViews, Profiles, Snapshots, TimeSeries, boundary
 from .progress import ProgressDisplay
 from .solver.backends import make_stepper
+from .solver.schedules import SpecifiedTimes, TimeInterval
 from .solver.simulation import Outcome, Simulation
-
-TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "released",
-                      "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
 
 
 def prepare_output(out: Path, force: bool) -> Path:
@@ -54,73 +48,31 @@ def prepare_output(out: Path, force: bool) -> Path:
     return out
 
 
-def measure(sim: Simulation, dt: float = 0.0) -> dict:
-    stepper = sim.stepper
-    state = stepper.state
-    max_speed, speed2 = stepper.speed_stats()
-    mass = stepper.model.density * stepper.kernel.d0 ** 3
-    counts = state.counts()
-    inflow = boundary(stepper, Inflow)
-    outflow = boundary(stepper, Outflow)
-    return {"t": sim.time, "step": stepper.counters.steps, "dt": dt,
-            "n_fluid": counts["fluid"], "n_wall": counts["wall_noslip"] + counts["wall_slip"],
-            "n_inlet": counts["inlet"], "released": inflow.released if inflow else 0,
-            "outflow": outflow.removed if outflow else 0,
-            "removed_outside": stepper.counters.removed_outside, "max_speed": max_speed,
-            "kinetic_energy": 0.5 * mass * speed2,
-            "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
-
-
-def boundary(stepper, kind: type):
-    return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
-
-
-def add_measurements(sim: Simulation, case: Case, out: Path, interval: float,
-                     resumed_at: float | None = None) -> list:
-    """Gauges, velocity profiles and plan views of ``[measurements]``; returns the writers."""
-    m = case.measurements
+def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None) -> None:
+    """The output writers of ``[output]`` and ``[measurements]``, in the order they write at
+    one time: the checkpointer last, so that a checkpoint at t follows every row at t."""
+    o, m = case.output, case.measurements
     d0 = case.particles.d0
-    width = round(case.geometry.width / d0) * d0
-    writers = []
+    interval = o.timeseries_interval or o.interval / 10
+    if o.snapshots:
+        sim.add_output("snapshots", Snapshots(out, TimeInterval(o.interval), resumed_at))
+    sim.add_output("timeseries", TimeSeries(out / "timeseries.csv", TimeInterval(interval),
+                                            sim.time, resumed_at))
     if m.gauges:
-        gauges = TimeSeriesWriter(out / "gauges.csv", ["t", "x", "depth", "mean_velocity"],
-                                  resume_after=resumed_at)
-        writers.append(gauges)
-
-        def read_gauges(s: Simulation) -> None:
-            for x in m.gauges:
-                depth, velocity = gauge_reading(s.state, x, d0, width)
-                gauges.append({"t": s.time, "x": x, "depth": depth, "mean_velocity": velocity})
-
-        sim.every(interval, read_gauges)
+        width = round(case.geometry.width / d0) * d0
+        sim.add_output("gauges", Gauges(out / "gauges.csv", TimeInterval(interval), m.gauges,
+                                        d0, width, resumed_at))
     if m.profile_station is not None and m.profile_times:
-        profiles = TimeSeriesWriter(out / "profiles.csv",
-                                    ["t", "x", "z", "u_x", "particles", "surface"],
-                                    resume_after=resumed_at)
-        writers.append(profiles)
         top = getattr(case.geometry, "side_wall_height", None) or 1.0
-
-        def read_profile(s: Simulation) -> None:
-            z, u, count, surface = velocity_profile(s.state, m.profile_station, d0, top)
-            for zi, ui, ci in zip(z, u, count):
-                if ci:
-                    profiles.append({"t": s.time, "x": m.profile_station, "z": zi, "u_x": ui,
-                                     "particles": int(ci), "surface": surface})
-
-        sim.at_times(m.profile_times, read_profile)
+        sim.add_output("profiles", Profiles(out / "profiles.csv", SpecifiedTimes(
+            t for t in m.profile_times if t <= case.time.end_time), m.profile_station, d0, top,
+            resumed_at))
     if m.planview_times:
-        (out / "planview").mkdir(exist_ok=True)
-
-        def save_planview(s: Simulation) -> None:
-            st = s.state
-            fluid = st.kind == Kind.FLUID
-            np.savez_compressed(out / "planview" / f"t_{s.time:08.4f}.npz", time=s.time,
-                                x=st.position[fluid, 0], y=st.position[fluid, 1],
-                                z=st.position[fluid, 2],
-                                speed=np.linalg.norm(st.velocity[fluid], axis=1))
-
-        sim.at_times(m.planview_times, save_planview)
-    return writers
+        sim.add_output("planviews", PlanViews(out / "planview", SpecifiedTimes(
+            t for t in m.planview_times if t <= case.time.end_time)))
+    sim.add_output("checkpointer", Checkpointer(
+        out, TimeInterval(o.checkpoint_interval or 10 * o.interval), case_json(case),
+        o.checkpoints_kept))
 
 
 # Keys a resumed run may change: how long it runs and what it writes, not the physics.
@@ -163,7 +115,7 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
         except (OSError, ValueError, KeyError) as error:
             raise CaseError(f"--resume: checkpoint {str(found)!r} cannot be read: {error}") from None
         check_resumable(case, data, Path(out))
-        stepper.restore(data)
+        restore(stepper, data)
         resumed_at = stepper.time
         wall_before = float(data.get("run.wall_time_s", 0.0))
         out = Path(out)
@@ -175,32 +127,11 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
                      max_particles=2 * estimate_particles(case), progress=display,
                      wall_time_before_s=wall_before)
 
-    if case.output.snapshots:
-        snapshots = SnapshotWriter(out, case.output.interval, resume_after=resumed_at)
-        sim.every(case.output.interval, lambda s: snapshots.write(s.state, s.time))
-    series = TimeSeriesWriter(out / "timeseries.csv", TIMESERIES_COLUMNS, resume_after=resumed_at)
-    last_time = [stepper.time]
-
-    def record(s: Simulation) -> None:
-        series.append(measure(s, s.time - last_time[0]))
-        last_time[0] = s.time
-
-    interval = case.output.timeseries_interval or case.output.interval / 10
-    sim.every(interval, record)
-    writers = add_measurements(sim, case, out, interval, resumed_at)
-    identity = case_json(case)
-    keep = case.output.checkpoints_kept
-    sim.every(case.output.checkpoint_interval or 10 * case.output.interval,
-              lambda s: write_checkpoint(out, s.stepper, identity, keep, s.elapsed_wall_s()))
+    add_outputs(sim, case, out, resumed_at)
     summary: dict = {}
     made_by = provenance(case, case_file)
 
     def finish(s: Simulation, outcome: Outcome) -> None:
-        if outcome.status == "interrupted" and outcome.whole_step:
-            write_checkpoint(out, s.stepper, identity, keep, s.elapsed_wall_s())
-        series.close()
-        for writer in writers:
-            writer.close()
         summary.update(make_summary(s, outcome), **made_by)
         write_json(out / "summary.json", summary)
 

@@ -47,6 +47,14 @@ class ParticleState:
         return ParticleState(**{f.name: np.concatenate([getattr(self, f.name), getattr(extra, f.name)])
                                 for f in fields(ParticleState)})
 
+    def checkpoint_state(self) -> dict[str, np.ndarray]:
+        """Copies of every field, in storage order (the order the neighbour list was built in)."""
+        return {f.name: np.array(getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_checkpoint(cls, section: dict[str, np.ndarray]) -> "ParticleState":
+        return cls(**{f.name: np.array(section[f.name], order="C") for f in fields(cls)})
+
     @property
     def size(self) -> int:
         return self.position.shape[0]

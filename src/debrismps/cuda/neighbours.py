@@ -23,7 +23,8 @@ from numba import cuda
 
 from ..domain import Domain
 from ..kinds import FLUID, INLET, REMOVED
-from ..neighbours import COUNT, FILL, MARK, CellGrid, cell_of, pack_slip_last, scan_cells_at
+from ..neighbours import (COUNT, FILL, MARK, ListGeometry, cell_of, pack_slip_last,
+                          scan_cells_at)
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill
@@ -108,17 +109,12 @@ def _copy_rows(source, target):
             target[i, a] = source[i, a]
 
 
-class DeviceNeighbourList:
+class DeviceNeighbourList(ListGeometry):
     """Device counterpart of ``NeighbourList``: ``start``, ``neighbours``, ``active`` and
     ``reference`` are device arrays; ``host()`` copies the list to the host."""
 
     def __init__(self, domain: Domain, re: float, skin: float):
-        self.domain = domain
-        self.re = re
-        self.skin = skin
-        self.cutoff = re + skin
-        self.grid = CellGrid.for_domain(domain, self.cutoff)
-        self.period = domain.period
+        super().__init__(domain, re, skin)
         self.cells = int(np.prod(self.grid.shape))
         self.builds = 0
         self.pair_count = 0

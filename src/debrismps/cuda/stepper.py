@@ -11,7 +11,6 @@ and pair counts that size the arrays. ``state`` is a host copy, made field by fi
 from __future__ import annotations
 
 import time as clock
-from dataclasses import fields
 
 import numpy as np
 from numba import cuda
@@ -26,7 +25,7 @@ from ..operators.kernel import DIMENSIONS, KernelConstants
 from ..rheology import Newtonian, Rheology, Tsubaki
 from ..rheology.base import Neighbourhood
 from ..solver.parts import Parts
-from ..solver.stepper import PHASES, StepCounters, restore_stepper, stepper_checkpoint
+from ..solver.stepper import PHASES, StepCounters, restore_stepper_section, stepper_section
 from ..state import ParticleState
 from . import kernels
 from .device import SIMULATED, THREADS, blocks, require_device
@@ -356,22 +355,18 @@ class CudaExplicitMPS:
         """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
         return 2 + self.rheology.neighbour_passes
 
-    # --- checkpoints (the CPU stepper's format: either backend resumes the other's) --------
+    # --- checkpoints (the CPU stepper's sections: either backend resumes the other's) ------
 
     def checkpoint_state(self) -> dict:
-        # Copies: the host state's arrays are read-only, and a restore may write to these.
-        data = {f"state.{f.name}": np.array(getattr(self.state, f.name))
-                for f in fields(ParticleState)}
-        data.update(stepper_checkpoint(self, self.neighbour_list.reference.copy_to_host()))
-        return data
+        return stepper_section(self, self.neighbour_list.reference.copy_to_host())
 
-    def restore(self, data: dict) -> None:
-        """Continue from a checkpoint of the same case (``checkpoint_state``, either backend)."""
-        self._load(ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
-                                    for f in fields(ParticleState)}))
+    def restore(self, state: dict, section: dict) -> None:
+        """Continue from the ``state`` and ``stepper`` sections of a checkpoint of the same
+        case (either backend's)."""
+        self._load(ParticleState.from_checkpoint(state))
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order, as the CPU stepper does: the same list.
-        reference = cuda.to_device(np.ascontiguousarray(data["stepper.list_reference"]))
+        reference = cuda.to_device(np.ascontiguousarray(section["list_reference"]))
         self._build_list(reference)
-        restore_stepper(self, data)
+        restore_stepper_section(self, section)
         self._measure()

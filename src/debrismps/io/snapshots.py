@@ -27,9 +27,8 @@ class SnapshotWriter:
     """With ``resume_after``, the snapshots of an earlier run up to that time are kept in the
     index and later ones are deleted (a resumed run writes them again)."""
 
-    def __init__(self, directory: Path, interval: float, resume_after: float | None = None):
+    def __init__(self, directory: Path, resume_after: float | None = None):
         self.directory = Path(directory)
-        self.interval = interval
         (self.directory / "snapshots").mkdir(parents=True, exist_ok=True)
         write_view_script(self.directory)
         self.entries: list[tuple[float, str]] = []

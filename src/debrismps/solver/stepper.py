@@ -8,7 +8,7 @@ correction. Fields are double-buffered: a pass reads one set of arrays and write
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -186,30 +186,28 @@ class ExplicitMPS:
             seconds[name] += seconds_spent
         return dt
 
-    # --- checkpoints ------------------------------------------------------------------------
+    # --- checkpoints (``io.checkpoint`` composes the sections) -----------------------------
 
     def checkpoint_state(self) -> dict:
-        """Everything needed to continue exactly from here, as named arrays."""
-        data = {f"state.{f.name}": getattr(self.state, f.name) for f in fields(self.state)}
-        data.update(stepper_checkpoint(self, self.neighbour_list.reference))
-        return data
+        """The stepper's section: time, counters and the list's reference positions."""
+        return stepper_section(self, self.neighbour_list.reference)
 
-    def restore(self, data: dict) -> None:
-        """Continue from a checkpoint of the same case (``checkpoint_state``)."""
-        self.state = ParticleState(**{f.name: np.ascontiguousarray(data[f"state.{f.name}"])
-                                      for f in fields(ParticleState)})
+    def restore(self, state: dict, section: dict) -> None:
+        """Continue from the ``state`` and ``stepper`` sections of a checkpoint of the same
+        case (either backend's)."""
+        self.state = ParticleState.from_checkpoint(state)
         # The list is rebuilt from the positions it was built from, in the stored particle
         # order: the same list, so the run continues bit for bit.
         kind = self.state.kind
         # Removed particles were fluid when the list was built (a rebuild drops them).
         moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
-        self.neighbour_list.build(np.ascontiguousarray(data["stepper.list_reference"]),
+        self.neighbour_list.build(np.ascontiguousarray(section["list_reference"]),
                                   moving=moving, kind=kind)
         self.fluid = np.flatnonzero(kind == Kind.FLUID)
         self.listed = np.flatnonzero(self.neighbour_list.active)
         self._allocate()
         self._rebuilt = True
-        restore_stepper(self, data)
+        restore_stepper_section(self, section)
 
     @property
     def passes_per_step(self) -> int:
@@ -223,36 +221,21 @@ class ExplicitMPS:
         self.state.velocity, self._velocity_work = self._velocity_work, self.state.velocity
 
 
-def stepper_checkpoint(stepper, list_reference: np.ndarray) -> dict:
-    """A stepper's checkpoint entries besides its particle state (either backend): time,
-    counters, the list's reference positions and builds, the rheology and the boundaries."""
+def stepper_section(stepper, list_reference: np.ndarray) -> dict:
+    """A stepper's checkpoint section (either backend): time, counters, the positions the
+    neighbour list was built from and how many builds there were."""
     c = stepper.counters
-    data = {
-        "stepper.time": np.array(stepper.time),
-        "stepper.counters": np.array([c.steps, c.pair_visits, c.collisions,
-                                      c.removed_outside], dtype=np.int64),
-        "stepper.list_reference": list_reference,
-        "stepper.list_builds": np.array(stepper.neighbour_list.builds),
-    }
-    for key, value in stepper.rheology.checkpoint_state().items():
-        data[f"rheology.{key}"] = np.asarray(value)
-    for number, boundary in enumerate(stepper.boundaries):
-        for key, value in boundary.checkpoint_state().items():
-            data[f"boundary{number}.{key}"] = np.asarray(value)
-    return data
+    return {"time": np.array(stepper.time),
+            "counters": np.array([c.steps, c.pair_visits, c.collisions, c.removed_outside],
+                                 dtype=np.int64),
+            "list_reference": np.array(list_reference),
+            "list_builds": np.array(stepper.neighbour_list.builds)}
 
 
-def restore_stepper(stepper, data: dict) -> None:
-    """Take back what ``stepper_checkpoint`` wrote, except the list, which each backend
-    rebuilds from ``stepper.list_reference`` itself."""
-    stepper.time = float(data["stepper.time"])
-    steps, pairs, collisions, removed = (int(v) for v in data["stepper.counters"])
+def restore_stepper_section(stepper, section: dict) -> None:
+    """Take back what ``stepper_section`` wrote, except the list, which each backend
+    rebuilds from ``list_reference`` itself."""
+    stepper.time = float(section["time"])
+    steps, pairs, collisions, removed = (int(v) for v in section["counters"])
     stepper.counters = StepCounters(steps, pairs, collisions, removed)
-    stepper.neighbour_list.builds = int(data["stepper.list_builds"])
-    stepper.rheology.restore_state(_section(data, "rheology."))
-    for number, boundary in enumerate(stepper.boundaries):
-        boundary.restore_state(_section(data, f"boundary{number}."))
-
-
-def _section(data: dict, prefix: str) -> dict:
-    return {k[len(prefix):]: data[k] for k in data if k.startswith(prefix)}
+    stepper.neighbour_list.builds = int(section["list_builds"])

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..analysis.front import front_position  # noqa: E402
+from ..solver.schedules import TimeInterval  # noqa: E402
 from .common import CaseResult, example_case, figure_path, simulation_for  # noqa: E402
 
 TOLERANCE = 0.10
@@ -47,7 +48,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult
         times.append(s.time * scale)
         fronts.append(front_position(s.state, s.stepper.neighbourhood, case.particles.d0) / a)
 
-    sim.every(0.002, record)
+    sim.add_callback("record", record, TimeInterval(0.002))
     outcome = sim.run()
     T, Z = np.array(times), np.array(fronts)
     t_exp, z_exp = reference("martin_moyce_1952.csv")

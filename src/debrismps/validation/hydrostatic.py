@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..kinds import Kind  # noqa: E402
+from ..solver.schedules import TimeInterval  # noqa: E402
 from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
 
 TOLERANCE = 0.05
@@ -55,7 +56,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
         sums[:] += np.nan_to_num(binned_mean(st.pressure[keep], st.position[keep, 2], edges))
         samples[0] += 1
 
-    sim.every(5 * sim.stepper.next_dt(), accumulate)
+    sim.add_callback("accumulate", accumulate, TimeInterval(5 * sim.stepper.next_dt()))
     outcome = sim.run()
     centres = 0.5 * (edges[1:] + edges[:-1])
     measured = sums / max(samples[0], 1)

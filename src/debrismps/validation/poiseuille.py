@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..kinds import Kind  # noqa: E402
+from ..solver.schedules import IterationInterval  # noqa: E402
 from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
 
 TOLERANCE = 0.05
@@ -58,7 +59,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult
             profiles.append((s.time, binned_mean(st.velocity[fluid, 0], st.position[fluid, 2],
                                                     edges)))
 
-    sim.every(0.0, sample)
+    sim.add_callback("sample", sample, IterationInterval(1))
     outcome = sim.run()
     if outcome.status != "completed" or len(profiles) < len(targets):
         value = transient = float("nan")

@@ -27,6 +27,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..kinds import Kind  # noqa: E402
+from ..solver.schedules import TimeInterval  # noqa: E402
 from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
 
 TOLERANCE = 0.03
@@ -58,7 +59,7 @@ def layer_speeds(bed: str, d0: float | None, progress: bool):
         ratios.append(u / (along * s.time))
 
     sim = simulation_for(case, progress)
-    sim.every(SAMPLE_INTERVAL, sample)
+    sim.add_callback("sample", sample, TimeInterval(SAMPLE_INTERVAL))
     outcome = sim.run()
     return case, np.array(times), np.array(ratios), outcome
 

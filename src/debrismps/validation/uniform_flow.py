@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 
 from ..kinds import Kind  # noqa: E402
 from ..solver.assemble import build_rheology  # noqa: E402
+from ..solver.schedules import TimeInterval  # noqa: E402
 from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
 
 AVERAGE_OVER = 0.2  # s
@@ -56,7 +57,7 @@ def measured_profile(case_name: str, progress: bool, d0: float | None):
         total[:] += np.nan_to_num(binned_mean(st.velocity[fluid, 0], st.position[fluid, 2], edges))
         samples[0] += 1
 
-    sim.every(0.01, accumulate)
+    sim.add_callback("accumulate", accumulate, TimeInterval(0.01))
     outcome = sim.run()
     profile = total / max(samples[0], 1)
     layers = round(nominal / d0)

@@ -1,0 +1,132 @@
+"""The output writers of a run, each a named entry of ``Simulation.outputs`` with a schedule.
+
+Each is called with the simulation when its schedule is due and closed at the end:
+``TimeSeries`` (timeseries.csv), ``Gauges`` (gauges.csv), ``Profiles`` (profiles.csv),
+``PlanViews`` (planview/t_*.npz), ``Snapshots`` (VTU + PVD for ParaView); the checkpointer is
+``io.checkpoint.Checkpointer``. With ``resume_after`` a writer keeps what an earlier segment of
+the run wrote up to that time and continues after it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.front import front_position
+from ..analysis.gauges import gauge_reading, velocity_profile
+from ..boundaries import Inflow, Outflow
+from ..kinds import Kind
+from .snapshots import SnapshotWriter
+from .timeseries import TimeSeriesWriter
+
+TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "released",
+                      "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
+
+
+def boundary(stepper, kind: type):
+    return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
+
+
+def measure(sim, dt: float = 0.0) -> dict:
+    """One row of the time series: counts, speeds, kinetic energy and the front."""
+    stepper = sim.stepper
+    state = stepper.state
+    max_speed, speed2 = stepper.speed_stats()
+    mass = stepper.model.density * stepper.kernel.d0 ** 3
+    counts = state.counts()
+    inflow = boundary(stepper, Inflow)
+    outflow = boundary(stepper, Outflow)
+    return {"t": sim.time, "step": stepper.counters.steps, "dt": dt,
+            "n_fluid": counts["fluid"], "n_wall": counts["wall_noslip"] + counts["wall_slip"],
+            "n_inlet": counts["inlet"], "released": inflow.released if inflow else 0,
+            "outflow": outflow.removed if outflow else 0,
+            "removed_outside": stepper.counters.removed_outside, "max_speed": max_speed,
+            "kinetic_energy": 0.5 * mass * speed2,
+            "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
+
+
+class TimeSeries:
+    """timeseries.csv: ``measure`` at every due time; ``dt`` is the time since the last row."""
+
+    def __init__(self, path: Path, schedule, start_time: float,
+                 resume_after: float | None = None):
+        self.schedule = schedule
+        self.writer = TimeSeriesWriter(path, TIMESERIES_COLUMNS, resume_after=resume_after)
+        self.last_time = start_time
+
+    def __call__(self, sim) -> None:
+        self.writer.append(measure(sim, sim.time - self.last_time))
+        self.last_time = sim.time
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class Gauges:
+    """gauges.csv: flow depth and mean velocity at each station x."""
+
+    def __init__(self, path: Path, schedule, stations, d0: float, width: float,
+                 resume_after: float | None = None):
+        self.schedule = schedule
+        self.stations, self.d0, self.width = list(stations), d0, width
+        self.writer = TimeSeriesWriter(path, ["t", "x", "depth", "mean_velocity"],
+                                       resume_after=resume_after)
+
+    def __call__(self, sim) -> None:
+        for x in self.stations:
+            depth, velocity = gauge_reading(sim.state, x, self.d0, self.width)
+            self.writer.append({"t": sim.time, "x": x, "depth": depth,
+                                "mean_velocity": velocity})
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class Profiles:
+    """profiles.csv: the velocity profile u_x(z) at one station."""
+
+    def __init__(self, path: Path, schedule, station: float, d0: float, top: float,
+                 resume_after: float | None = None):
+        self.schedule = schedule
+        self.station, self.d0, self.top = station, d0, top
+        self.writer = TimeSeriesWriter(path, ["t", "x", "z", "u_x", "particles", "surface"],
+                                       resume_after=resume_after)
+
+    def __call__(self, sim) -> None:
+        z, u, count, surface = velocity_profile(sim.state, self.station, self.d0, self.top)
+        for zi, ui, ci in zip(z, u, count):
+            if ci:
+                self.writer.append({"t": sim.time, "x": self.station, "z": zi, "u_x": ui,
+                                    "particles": int(ci), "surface": surface})
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class PlanViews:
+    """planview/t_*.npz: the fluid particles' positions and speeds, for the plan-view figure."""
+
+    def __init__(self, directory: Path, schedule):
+        self.schedule = schedule
+        self.directory = Path(directory)
+        self.directory.mkdir(exist_ok=True)
+
+    def __call__(self, sim) -> None:
+        state = sim.state
+        fluid = state.kind == Kind.FLUID
+        np.savez_compressed(self.directory / f"t_{sim.time:08.4f}.npz", time=sim.time,
+                            x=state.position[fluid, 0], y=state.position[fluid, 1],
+                            z=state.position[fluid, 2],
+                            speed=np.linalg.norm(state.velocity[fluid], axis=1))
+
+
+class Snapshots:
+    """The particles for ParaView (``SnapshotWriter``)."""
+
+    def __init__(self, directory: Path, schedule, resume_after: float | None = None):
+        self.schedule = schedule
+        self.writer = SnapshotWriter(directory, resume_after=resume_after)
+
+    def __call__(self, sim) -> None:
+        self.writer.write(sim.state, sim.time)
