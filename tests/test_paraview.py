@@ -170,14 +170,26 @@ def display_command():
     return ["xvfb-run", "-a", "pvpython"] if shutil.which("xvfb-run") else None
 
 
+# On a loaded machine pvpython sometimes finds the virtual X server not yet accepting it and
+# aborts with this message before the view script has run a line; that is the display's
+# failure, not the script's, so such a start is tried again (any other failure fails at once).
+NO_DISPLAY = "bad X server connection"
+DISPLAY_TRIES = 3
+
+
 @pytest.mark.skipif(display_command() is None,
                     reason="needs ParaView's pvpython and a display or xvfb-run")
 def test_view_script_renders_in_paraview(run_dir, tmp_path):
     from matplotlib.image import imread
 
     picture = tmp_path / "view.png"
-    subprocess.run([*display_command(), VIEW_SCRIPT.name, str(picture)], cwd=run_dir,
-                   check=True, capture_output=True, timeout=120)
+    for _ in range(DISPLAY_TRIES):
+        done = subprocess.run([*display_command(), VIEW_SCRIPT.name, str(picture)],
+                              cwd=run_dir, capture_output=True, text=True, timeout=120)
+        if NO_DISPLAY not in done.stderr:
+            break
+    errors = [line for line in done.stderr.splitlines() if "ERR" in line or "rror" in line]
+    assert done.returncode == 0, "\n".join(errors[:5]) or done.stderr[-2000:]
     pixels = imread(picture)[..., :3]
     saturated = (pixels.max(axis=2) - pixels.min(axis=2)) > 0.4  # the speed colours
     assert saturated.sum() > 2000

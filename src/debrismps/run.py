@@ -17,12 +17,12 @@ from pathlib import Path
 import numba
 
 from . import __version__
-from .boundaries import Inflow, Outflow
 from .case import Case, CaseError, estimate_particles
 from .io.checkpoint import (Checkpointer, checkpoint_case, newest_checkpoint, read_checkpoint,
                             restore)
 from .io.files import write_json
-from .io.outputs import Gauges, PlanViews, Profiles, Snapshots, TimeSeries, boundary
+from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries,
+                         boundary_reports)
 from .progress import ProgressDisplay
 from .solver.backends import make_stepper
 from .solver.schedules import SpecifiedTimes, TimeInterval
@@ -159,13 +159,7 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
     wall = max(sim.wall_time_s, 1e-12)
     particles = stepper.state.counts()
     particles["removed_outside"] = counters.removed_outside
-    inflow, outflow = boundary(stepper, Inflow), boundary(stepper, Outflow)
-    if inflow is not None:
-        particles["released"] = inflow.released
-        particles["released_volume_m3"] = inflow.released_volume()
-        particles["inflow_volume_m3"] = inflow.hydrograph.volume(sim.time)
-    if outflow is not None:
-        particles["outflow"] = outflow.removed
+    particles.update(boundary_reports(stepper, sim.time))
     total = stepper.state.size
     return {
         "status": outcome.status,

@@ -215,3 +215,8 @@ class Inflow:
     def released_volume(self) -> float:
         return self.released * self.d0**3
 
+    def report(self, time: float) -> dict:
+        """The inflow's counts for the time series and the summary."""
+        return {"released": self.released, "released_volume_m3": self.released_volume(),
+                "inflow_volume_m3": self.hydrograph.volume(time)}
+

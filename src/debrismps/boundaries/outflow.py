@@ -56,6 +56,10 @@ class Outflow:
     def restore_state(self, data: dict) -> None:
         self.removed = int(data["removed"])
 
+    def report(self, time: float) -> dict:
+        """The outflow's count for the time series and the summary."""
+        return {"outflow": self.removed}
+
     def apply(self, stepper) -> bool:
         """Retire the fluid particles past ``x_end``; returns False: no rebuild is needed."""
         s = stepper.state

@@ -15,7 +15,6 @@ import numpy as np
 
 from ..analysis.front import front_position
 from ..analysis.gauges import gauge_reading, velocity_profile
-from ..boundaries import Inflow, Outflow
 from ..kinds import Kind
 from .snapshots import SnapshotWriter
 from .timeseries import TimeSeriesWriter
@@ -24,8 +23,12 @@ TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "releas
                       "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
 
 
-def boundary(stepper, kind: type):
-    return next((b for b in stepper.boundaries if isinstance(b, kind)), None)
+def boundary_reports(stepper, time: float) -> dict:
+    """What the open boundaries report (``report(time)`` of each), merged."""
+    merged = {}
+    for boundary in stepper.boundaries:
+        merged.update(boundary.report(time))
+    return merged
 
 
 def measure(sim, dt: float = 0.0) -> dict:
@@ -35,12 +38,11 @@ def measure(sim, dt: float = 0.0) -> dict:
     max_speed, speed2 = stepper.speed_stats()
     mass = stepper.model.density * stepper.kernel.d0 ** 3
     counts = state.counts()
-    inflow = boundary(stepper, Inflow)
-    outflow = boundary(stepper, Outflow)
+    reports = boundary_reports(stepper, sim.time)
     return {"t": sim.time, "step": stepper.counters.steps, "dt": dt,
             "n_fluid": counts["fluid"], "n_wall": counts["wall_noslip"] + counts["wall_slip"],
-            "n_inlet": counts["inlet"], "released": inflow.released if inflow else 0,
-            "outflow": outflow.removed if outflow else 0,
+            "n_inlet": counts["inlet"], "released": reports.get("released", 0),
+            "outflow": reports.get("outflow", 0),
             "removed_outside": stepper.counters.removed_outside, "max_speed": max_speed,
             "kinetic_energy": 0.5 * mass * speed2,
             "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
