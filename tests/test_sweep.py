@@ -160,8 +160,12 @@ def test_ctrl_c_stops_the_members_and_the_same_command_resumes_them(smoke, tmp_p
     out = tmp_path / "interrupted"
     command = [sys.executable, "-m", "debrismps", "sweep", str(SMOKE), "--out", str(out),
                "--workers", "2", "--threads-per-worker", "1", "--no-member-figures", "--quiet"]
-    # A terminal's Ctrl-C signals the whole foreground process group: so does this.
-    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True)
+    # A terminal's Ctrl-C signals the whole foreground process group: so does this. The sweep
+    # starts as a shell's foreground command does, with SIGINT's default action: a test run
+    # started in the background by a non-interactive shell ignores SIGINT, and would pass
+    # that on to its children.
+    sweep = subprocess.Popen(command, start_new_session=True, stderr=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while len([p for p in out.glob("members/*/timeseries.csv")
                if len(p.read_text().splitlines()) > 3]) < 2:
