@@ -28,7 +28,6 @@ from .io.files import read_json, write_json
 from .paper import PLANVIEW_TIMES, PROFILE_TIME, STATION
 
 
-
 @dataclass(frozen=True)
 class SeriesCase:
     key: str  # "a", "a_calibrated", "b", "c"

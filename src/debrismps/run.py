@@ -64,12 +64,10 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
                                         d0, width, resumed_at))
     if m.profile_station is not None and m.profile_times:
         top = getattr(case.geometry, "side_wall_height", None) or 1.0
-        sim.add_output("profiles", Profiles(out / "profiles.csv", SpecifiedTimes(
-            t for t in m.profile_times if t <= case.time.end_time), m.profile_station, d0, top,
-            resumed_at))
+        sim.add_output("profiles", Profiles(out / "profiles.csv", SpecifiedTimes(m.profile_times),
+                                            m.profile_station, d0, top, resumed_at))
     if m.planview_times:
-        sim.add_output("planviews", PlanViews(out / "planview", SpecifiedTimes(
-            t for t in m.planview_times if t <= case.time.end_time)))
+        sim.add_output("planviews", PlanViews(out / "planview", SpecifiedTimes(m.planview_times)))
     sim.add_output("checkpointer", Checkpointer(
         out, TimeInterval(o.checkpoint_interval or 10 * o.interval), case_json(case),
         o.checkpoints_kept))

@@ -38,8 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from ..io.files import read_json, write_atomic, write_json
-from ..paper import FLUME_LENGTH, FRONT_TIMES, PLANVIEW_TIMES, PROFILE_TIME, STATION
 from ..io.timeseries import read_timeseries
+from ..paper import FLUME_LENGTH, FRONT_TIMES, PLANVIEW_TIMES, PROFILE_TIME, STATION
 from ..plots import nearest_time, plot_planview_groups, plot_profiles, read_profiles
 
 CALIBRATED = "a_calibrated"  # the run that takes the place of (a) in the second judgement
@@ -407,10 +407,10 @@ def judgements(metrics: Metrics) -> dict[str, list[dict]]:
 
 def write_reproduction(out: Path, runs: dict[str, Path], settings: dict) -> dict:
     """Compare the runs of cases "a", "b", "c" and optionally "a_calibrated" (keys of ``runs``)
-    with the paper: writes
-    reproduction.json, report.md, fig2_planview.png and fig3_profiles.png into ``out`` and
-    returns the JSON's content. ``settings`` gives d0, end_time, command, cores and
-    numba_threads for the report; optional station and profile_time override the paper's."""
+    with the paper: writes reproduction.json, report.md, fig2_planview.png and
+    fig3_profiles.png into ``out`` and returns the JSON's content. ``settings`` gives d0,
+    end_time, command, cores and numba_threads for the report; optional station and
+    profile_time override the paper's."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     station = settings.get("station", STATION)

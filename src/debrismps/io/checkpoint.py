@@ -6,8 +6,9 @@ back by its owner (``checkpoint_state()`` / ``restore_state``), stored as ``sect
 the positions at which the neighbour list was last built: rebuilding it from them gives the
 very same list), ``rheology`` and ``boundary0``, ``boundary1``, ... (the open boundaries, in
 the order of the case), beside the case it belongs to and the run's wall time so far.
-``checkpoint_data`` gathers them and ``restore`` gives each owner its section back. Files are written atomically (a temporary file, then a rename) and only the newest
-``keep`` are kept, so a crash while writing never destroys the last good checkpoint.
+``checkpoint_data`` gathers them and ``restore`` gives each owner its section back. Files are
+written atomically (a temporary file, then a rename) and only the newest ``keep`` are kept,
+so a crash while writing never destroys the last good checkpoint.
 """
 
 from __future__ import annotations

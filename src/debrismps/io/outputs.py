@@ -48,32 +48,43 @@ def measure(sim, dt: float = 0.0) -> dict:
             "front_x": front_position(state, stepper.neighbourhood, stepper.kernel.d0)}
 
 
-class TimeSeries:
+class CsvOutput:
+    """An output writing rows of ``columns`` to a CSV file (``TimeSeriesWriter``)."""
+
+    columns: list[str] = []
+
+    def __init__(self, path: Path, schedule, resume_after: float | None = None):
+        self.schedule = schedule
+        self.writer = TimeSeriesWriter(path, self.columns, resume_after=resume_after)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+class TimeSeries(CsvOutput):
     """timeseries.csv: ``measure`` at every due time; ``dt`` is the time since the last row."""
+
+    columns = TIMESERIES_COLUMNS
 
     def __init__(self, path: Path, schedule, start_time: float,
                  resume_after: float | None = None):
-        self.schedule = schedule
-        self.writer = TimeSeriesWriter(path, TIMESERIES_COLUMNS, resume_after=resume_after)
+        super().__init__(path, schedule, resume_after)
         self.last_time = start_time
 
     def __call__(self, sim) -> None:
         self.writer.append(measure(sim, sim.time - self.last_time))
         self.last_time = sim.time
 
-    def close(self) -> None:
-        self.writer.close()
 
-
-class Gauges:
+class Gauges(CsvOutput):
     """gauges.csv: flow depth and mean velocity at each station x."""
+
+    columns = ["t", "x", "depth", "mean_velocity"]
 
     def __init__(self, path: Path, schedule, stations, d0: float, width: float,
                  resume_after: float | None = None):
-        self.schedule = schedule
+        super().__init__(path, schedule, resume_after)
         self.stations, self.d0, self.width = list(stations), d0, width
-        self.writer = TimeSeriesWriter(path, ["t", "x", "depth", "mean_velocity"],
-                                       resume_after=resume_after)
 
     def __call__(self, sim) -> None:
         for x in self.stations:
@@ -81,19 +92,16 @@ class Gauges:
             self.writer.append({"t": sim.time, "x": x, "depth": depth,
                                 "mean_velocity": velocity})
 
-    def close(self) -> None:
-        self.writer.close()
 
-
-class Profiles:
+class Profiles(CsvOutput):
     """profiles.csv: the velocity profile u_x(z) at one station."""
+
+    columns = ["t", "x", "z", "u_x", "particles", "surface"]
 
     def __init__(self, path: Path, schedule, station: float, d0: float, top: float,
                  resume_after: float | None = None):
-        self.schedule = schedule
+        super().__init__(path, schedule, resume_after)
         self.station, self.d0, self.top = station, d0, top
-        self.writer = TimeSeriesWriter(path, ["t", "x", "z", "u_x", "particles", "surface"],
-                                       resume_after=resume_after)
 
     def __call__(self, sim) -> None:
         z, u, count, surface = velocity_profile(sim.state, self.station, self.d0, self.top)
@@ -101,9 +109,6 @@ class Profiles:
             if ci:
                 self.writer.append({"t": sim.time, "x": self.station, "z": zi, "u_x": ui,
                                     "particles": int(ci), "surface": surface})
-
-    def close(self) -> None:
-        self.writer.close()
 
 
 class PlanViews:

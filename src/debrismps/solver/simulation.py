@@ -89,7 +89,7 @@ class Simulation:
     wall_time_s: float = 0.0  # of the whole run, earlier segments of a resumed run included
     escaped_at_start: int = field(default=0, init=False)  # particles lost before this run
     _started: float | None = field(default=None, init=False, repr=False)
-    _last_fired: dict[str, float] = field(default_factory=dict, init=False, repr=False)
+    _last_fired: dict[tuple, float] = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self):
         self.add_callback("health", check_health, IterationInterval(1))
@@ -135,7 +135,7 @@ class Simulation:
         last write. Nothing acts twice at one time (an interrupted round is completed)."""
         time, steps = self.time, self.steps
         for role, name, schedule, act in self._scheduled():
-            key = f"{role}:{name}"
+            key = (role, name)
             if self._last_fired.get(key) == time:
                 continue
             if schedule.due(time, steps) or (final and role == "output" and schedule.final):
@@ -214,11 +214,10 @@ def check_health(sim: Simulation) -> None:
     out of control, a speed that is not finite or beyond the bound all stop the run."""
     stepper = sim.stepper
     counters = stepper.counters
-    escaped_before = sim.escaped_at_start
-    if counters.removed_outside > escaped_before:
+    if counters.removed_outside > sim.escaped_at_start:
         ids, where = stepper.escaped
         raise SimulationFailure(
-            f"{counters.removed_outside - escaped_before} fluid particle(s) left the "
+            f"{counters.removed_outside - sim.escaped_at_start} fluid particle(s) left the "
             f"domain through or over a wall at step {counters.steps}, t = {sim.time:.6g} s: "
             f"ids {ids[:5].tolist()} at {np.round(where[:3], 4).tolist()}; the walls are too "
             f"thin for the flow or the time step too large (numerics.courant_*)")

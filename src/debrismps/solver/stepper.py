@@ -228,7 +228,7 @@ def stepper_section(stepper, list_reference: np.ndarray) -> dict:
     return {"time": np.array(stepper.time),
             "counters": np.array([c.steps, c.pair_visits, c.collisions, c.removed_outside],
                                  dtype=np.int64),
-            "list_reference": np.array(list_reference),
+            "list_reference": list_reference,  # a rebuild replaces it, never changes it
             "list_builds": np.array(stepper.neighbour_list.builds)}
 
 

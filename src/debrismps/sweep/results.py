@@ -21,8 +21,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..analysis.reproduction import PAPER_FINDINGS, case_metrics, time_key
-from ..paper import FRONT_TIMES, PROFILE_TIME, STATION
 from ..io.files import read_json, write_atomic, write_json
+from ..paper import FRONT_TIMES, PROFILE_TIME, STATION
 from .spec import Metrics, Sweep, Target, front_column
 
 CSV_FILE = "sweep.csv"
