@@ -264,11 +264,10 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
     a disordered block whose lowest layers are walls (tilted normals) with fluid pushed into
     them: the device kernels against the CPU ones, on the same neighbour list."""
     from debrismps.physics.collision import WALL_RULES
-    from debrismps.cuda import kernels
-    from debrismps.cuda.device import THREADS, blocks
+    from debrismps.cuda import drivers
     from debrismps.operators.gradient import MIN_PRESSURE
-    from debrismps.physics.pressure_gradient import correct
-    from debrismps.solver.passes import collide_and_compress
+    from debrismps.solver.drivers import run_pass
+    from debrismps.solver.step import COLLIDE_AND_COMPRESS, CORRECT
     from test_operators import wall_normals_for
 
     position, domain, kernel, nl = disordered
@@ -279,49 +278,45 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
     rng = np.random.default_rng(7)
     velocity = np.where((kind == Kind.FLUID)[:, None], rng.normal(0.0, 1.0, (n, 3)), 0.0)
     velocity[:, 2] -= 2.0 * (kind == Kind.FLUID)  # towards the bed
-    limit = 0.9 * kernel.d0
-    wall_rule = WALL_RULES[rule]
-    along = rule == "normal"
-    density, sound_speed, dt = 1000.0, 22.0, 1e-4
     fluid = np.flatnonzero(kind == Kind.FLUID)
+    names = {"position": position, "velocity": velocity, "kind": kind, "normal": normal,
+             "start": nl.start, "neighbours": nl.neighbours, "period": domain.period,
+             "re": kernel.re, "n0": kernel.n0, "limit2": (0.9 * kernel.d0) ** 2,
+             "restitution": 0.2, "wall_rule": WALL_RULES[rule], "density": 1000.0,
+             "sound_speed": 22.0, "form": MIN_PRESSURE, "along_wall_normals": rule == "normal",
+             "dt": 1e-4, "active": np.ones(n, dtype=np.bool_)}
 
-    cpu_velocity = velocity.copy()
-    cpu_density, cpu_pressure = np.zeros(n), np.zeros(n)
-    listed = np.arange(n)
-    collisions = collide_and_compress(position, velocity, kind, normal, nl.start, nl.neighbours,
-                                      kernel.re, kernel.n0, domain.period, limit, 0.2,
-                                      wall_rule, density, sound_speed, listed, cpu_velocity,
-                                      cpu_density, cpu_pressure)
+    def on_cpu(**changed):
+        """Collisions with density and pressure, then the correction, as the step runs them."""
+        out = {**names, "velocity_work": velocity.copy(), "number_density": np.zeros(n),
+               "pressure": np.zeros(n), **changed}
+        (collisions,) = run_pass(COLLIDE_AND_COMPRESS, out, np.arange(n))
+        out.update(velocity=out["velocity_work"], velocity_work=np.empty((n, 3)),
+                   position_work=np.empty((n, 3)))
+        run_pass(CORRECT, out, fluid)
+        return collisions, out
+
+    collisions, cpu = on_cpu()
     assert collisions > 0
-    other = velocity.copy()
-    collide_and_compress(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
-                         kernel.n0, domain.period, limit, 0.2, 1 - wall_rule, density,
-                         sound_speed, listed, other, np.zeros(n), np.zeros(n))
-    assert np.abs(other - cpu_velocity).max() > 1e-3  # collisions with walls took place
-    cpu_position_out, cpu_velocity_out = position.copy(), cpu_velocity.copy()
-    correct(position, cpu_velocity, cpu_pressure, normal, nl.start, nl.neighbours, kernel.re,
-            kernel.n0, domain.period, MIN_PRESSURE, along, density, dt, fluid, cpu_position_out,
-            cpu_velocity_out)
+    _, other = on_cpu(wall_rule=1 - WALL_RULES[rule])
+    assert np.abs(other["velocity"] - cpu["velocity"]).max() > 1e-3  # collisions with walls
 
-    d = {name: cuda.to_device(array) for name, array in (
-        ("position", position), ("velocity", velocity), ("kind", kind), ("normal", normal),
-        ("active", np.ones(n, dtype=np.bool_)), ("start", nl.start),
-        ("neighbours", nl.neighbours), ("period", domain.period))}
-    velocity_out, number_density = cuda.device_array((n, 3)), cuda.device_array(n)
-    pressure, counts = cuda.device_array(n), cuda.device_array(n, dtype=np.int64)
-    kernels.collide_and_compress[blocks(n), THREADS](
-        d["position"], d["velocity"], d["kind"], d["normal"], d["active"], d["start"],
-        d["neighbours"], kernel.re, kernel.n0, d["period"], limit * limit, 0.2, wall_rule,
-        density, sound_speed, velocity_out, number_density, pressure, counts)
-    position_out, corrected = cuda.device_array((n, 3)), cuda.device_array((n, 3))
-    kernels.correct[blocks(n), THREADS](
-        d["position"], velocity_out, pressure, d["kind"], d["normal"], d["start"],
-        d["neighbours"], kernel.re, kernel.n0, d["period"], MIN_PRESSURE, along, density, dt,
-        position_out, corrected)
-    for cpu_value, device_value in ((cpu_velocity, velocity_out), (cpu_pressure, pressure),
-                                    (cpu_velocity_out, corrected),
-                                    (cpu_position_out, position_out)):
+    d = {name: cuda.to_device(value) if isinstance(value, np.ndarray) else value
+         for name, value in names.items()}
+    d.update(velocity_work=cuda.device_array((n, 3)), number_density=cuda.device_array(n),
+             pressure=cuda.device_array(n))
+    summary = cuda.to_device(np.zeros(1))
+    drivers.run_pass(COLLIDE_AND_COMPRESS, d, n, d["active"], summary, (0,))
+    collided = d["velocity_work"]
+    d.update(velocity=collided, velocity_work=cuda.device_array((n, 3)),
+             position_work=cuda.device_array((n, 3)))
+    is_fluid = cuda.to_device((kind == Kind.FLUID).astype(np.uint8))
+    drivers.run_pass(CORRECT, d, n, is_fluid, summary, ())
+    for cpu_value, device_value in ((cpu["velocity"], collided),
+                                    (cpu["pressure"], d["pressure"]),
+                                    (cpu["velocity_work"], d["velocity_work"]),
+                                    (cpu["position_work"], d["position_work"])):
         host = device_value.copy_to_host()
         scale = max(float(np.abs(cpu_value).max()), 1e-300)
         assert float(np.abs(host - cpu_value).max()) / scale <= RELATIVE
-    assert int(counts.copy_to_host().sum()) == collisions
+    assert int(summary.copy_to_host()[0]) == collisions

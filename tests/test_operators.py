@@ -5,7 +5,7 @@ import oracle
 import pytest
 
 from debrismps.kinds import Kind
-from debrismps.operators import (add_viscous_acceleration, gradient, laplacian_scalar,
+from debrismps.operators import (gradient, laplacian_scalar,
                                  number_density, tensor_divergence, velocity_gradient)
 from debrismps.operators.divergence import DIVERGENCE_FORMS
 from debrismps.operators.gradient import GRADIENT_FORMS
@@ -91,14 +91,19 @@ def test_velocity_gradient_with_walls(disordered):
 
 
 def test_viscous_acceleration_with_walls(disordered):
+    # The Newtonian law's pass, as the CPU step runs it, against the oracle's nu lap(u).
+    from debrismps.rheology.newtonian import VISCOUS
+    from debrismps.solver.drivers import run_pass
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position, nl)
     velocity = np.random.default_rng(8).normal(size=position.shape)
     velocity[kind != Kind.FLUID] = 0.0
     out = np.zeros((len(position), 3))
-    add_viscous_acceleration(position, velocity, kind, normal, nl.start, nl.neighbours,
-                             kernel.re, kernel.n0, kernel.lam, domain.period, 1e-3,
-                             np.flatnonzero(kind == Kind.FLUID), out)
+    run_pass(VISCOUS, {"position": position, "velocity": velocity, "kind": kind,
+                       "normal": normal, "start": nl.start, "neighbours": nl.neighbours,
+                       "re": kernel.re, "period": domain.period, "acceleration": out,
+                       "viscous_scale": 1e-3 * 2.0 * 3 / (kernel.lam * kernel.n0)},
+             np.flatnonzero(kind == Kind.FLUID))
     ref = oracle.viscous_acceleration(position, velocity, kind, normal, domain.period, kernel.re,
                                       kernel.n0, kernel.lam, 1e-3)
     assert close(out, ref)

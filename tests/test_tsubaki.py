@@ -7,10 +7,10 @@ import oracle
 import pytest
 
 from debrismps.kinds import Kind
-from debrismps.rheology.tsubaki import (add_tsubaki_acceleration, capped_shear_rate,
-                                        concentration_factor, law_coefficients,
-                                        stress_coefficient, stress_components,
-                                        tensor_coefficients, viscosity_of)
+from debrismps.rheology.tsubaki import (SHEAR_RATE, STRESS, concentration_factor,
+                                        law_coefficients, stress_coefficient,
+                                        stress_components, tensor_coefficients, viscosity_of)
+from debrismps.solver.drivers import run_pass
 
 MU = 0.75
 
@@ -71,9 +71,11 @@ def test_capped_shear_rate_against_oracle(disordered, cap):
     velocity[kind == Kind.WALL_NOSLIP] = 0.0
     targets = np.flatnonzero(kind != Kind.WALL_SLIP)
     rate = np.zeros(len(position))
-    capped, largest = capped_shear_rate(position, velocity, kind, normal, nl.start,
-                                        nl.neighbours, kernel.re, kernel.n0, domain.period,
-                                        cap, targets, rate)
+    capped, largest = run_pass(SHEAR_RATE, {
+        "position": position, "velocity": velocity, "kind": kind, "normal": normal,
+        "start": nl.start, "neighbours": nl.neighbours, "re": kernel.re,
+        "period": domain.period, "rate_scale": 3 / kernel.n0, "gamma_dot_max": cap,
+        "rate": rate}, targets)
     exact = oracle.velocity_gradient(position, velocity, kind, normal, domain.period, kernel.re,
                                      kernel.n0)[:, 0, 2]
     expected = np.clip(exact, -cap, cap)
@@ -101,9 +103,13 @@ def test_acceleration_against_oracle(disordered, sign, shear):
     velocity[kind != Kind.FLUID] = 0.0
     fluid = np.flatnonzero(kind == Kind.FLUID)
     out = np.zeros((n, 3))
-    add_tsubaki_acceleration(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
-                             kernel.n0, kernel.lam, domain.period, rate, coefficients, sign,
-                             1 / 1660.0, fluid, out)
+    run_pass(STRESS, {"position": position, "velocity": velocity, "kind": kind,
+                      "normal": normal, "start": nl.start, "neighbours": nl.neighbours,
+                      "re": kernel.re, "period": domain.period, "rate": rate,
+                      "coefficients": coefficients, "form_sign": sign,
+                      "divergence_scale": (1 / 1660.0) * 3 / kernel.n0,
+                      "laplacian_scale": 2.0 * 3 / (kernel.lam * kernel.n0),
+                      "acceleration": out}, fluid)
     form = "difference" if sign < 0 else "sum"
     viscosity = np.array([viscosity_of(g, coefficients) for g in rate])
     expected = (oracle.tensor_divergence(position, stress_tensor(rate, coefficients), kind,

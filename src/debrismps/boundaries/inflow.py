@@ -19,10 +19,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..kinds import FLUID, INLET, Kind
+from ..solver.declare import ParticlePass
 from ..state import ParticleState
+from .base import BoundaryChange, OpenBoundary
 
 
 @dataclass(frozen=True)
@@ -92,17 +94,13 @@ def release_at(position, kind, x_in, i):
     return 0
 
 
-@njit(parallel=True, cache=True)
-def release_crossed(position, kind, x_in):
-    """``release_at`` for every particle; returns how many were released."""
-    n = position.shape[0]
-    released = np.zeros(n, dtype=np.int64)
-    for i in prange(n):
-        released[i] = release_at(position, kind, x_in, i)
-    return released.sum()
+RELEASE = ParticlePass("release", release_at, "all", ("position", "kind", "x_in"),
+                       reduce=("sum",))
 
 
-class Inflow:
+class Inflow(OpenBoundary):
+    passes = (RELEASE,)
+
     def __init__(self, hydrograph: Hydrograph, velocity: float, width: float, d0: float,
                  x_in: float = 0.0, layers: int = 4):
         self.hydrograph = hydrograph
@@ -177,8 +175,7 @@ class Inflow:
         return self.x_in - (self.layers - 0.5) * self.d0 + self.d0 - 1e-12
 
     def advance(self, dt: float) -> None:
-        """Move the conveyor on by one step (``apply`` does it; the CUDA backend, which
-        releases the particles on the device, calls it and ``new_slices`` itself)."""
+        """Move the conveyor on by one step."""
         self._back += self.velocity * dt
 
     def new_slices(self, time: float, max_id) -> ParticleState | None:
@@ -198,19 +195,17 @@ class Inflow:
         self._next_id = max(self._next_id, int(max_id()) + 1)
         return self._particles(positions)
 
-    def apply(self, stepper) -> bool:
-        """Release the inlet particles that reached x_in into the flow, move the conveyor on
-        and add its new slices; returns whether the particle set changed (a rebuild)."""
-        state = stepper.state
-        count = int(release_crossed(state.position, state.kind, self.x_in))
-        self.released += count
-        changed = count > 0
-        self.advance(stepper.last_dt)
-        added = self.new_slices(stepper.time, lambda: state.id.max())
-        if added is not None:
-            stepper.state = state.extended(added)
-            changed = True
-        return changed
+    def constants(self, kernel, domain, cutoff: float) -> dict:
+        return {"x_in": self.x_in}
+
+    def after_step(self, results: dict, time: float, dt: float, max_id) -> BoundaryChange:
+        """The released particles are counted, the conveyor moves on and takes its new
+        slices; either needs a rebuild."""
+        released = int(results["release"][0])
+        self.released += released
+        self.advance(dt)
+        added = self.new_slices(time, max_id)
+        return BoundaryChange(rebuild=released > 0 or added is not None, added=added)
 
     def released_volume(self) -> float:
         return self.released * self.d0**3

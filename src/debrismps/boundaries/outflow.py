@@ -9,9 +9,11 @@ rebuild drops it. At a steady outflow this saves a rebuild every few steps.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..kinds import FLUID, REMOVED
+from ..solver.declare import ParticlePass
+from .base import BoundaryChange, OpenBoundary
 
 
 def parking_offset(domain_length: np.ndarray, cutoff: float) -> float:
@@ -34,18 +36,15 @@ def retire_at(position, velocity, kind, number_density, pressure, x_end, offset,
     return 1
 
 
-@njit(parallel=True, cache=True)
-def retire_past(position, velocity, kind, number_density, pressure, x_end, offset):
-    """``retire_at`` for every particle; returns how many were retired."""
-    n = position.shape[0]
-    retired = np.zeros(n, dtype=np.int64)
-    for i in prange(n):
-        retired[i] = retire_at(position, velocity, kind, number_density, pressure, x_end,
-                               offset, i)
-    return retired.sum()
+RETIRE = ParticlePass("retire", retire_at, "all",
+                      ("position", "velocity", "kind", "number_density", "pressure", "x_end",
+                       "parking"),
+                      reduce=("sum",))
 
 
-class Outflow:
+class Outflow(OpenBoundary):
+    passes = (RETIRE,)
+
     def __init__(self, x_end: float):
         self.x_end = x_end
         self.removed = 0
@@ -60,13 +59,11 @@ class Outflow:
         """The outflow's count for the time series and the summary."""
         return {"outflow": self.removed}
 
-    def apply(self, stepper) -> bool:
-        """Retire the fluid particles past ``x_end``; returns False: no rebuild is needed."""
-        s = stepper.state
-        offset = parking_offset(stepper.domain.length, stepper.neighbour_list.cutoff)
-        count = int(retire_past(s.position, s.velocity, s.kind, s.number_density, s.pressure,
-                                self.x_end, offset))
-        if count:
-            self.removed += count
-            stepper.fluid_changed()
-        return False
+    def constants(self, kernel, domain, cutoff: float) -> dict:
+        return {"x_end": self.x_end, "parking": parking_offset(domain.length, cutoff)}
+
+    def after_step(self, results: dict, time: float, dt: float, max_id) -> BoundaryChange:
+        """The retired particles are counted; they need no rebuild."""
+        retired = int(results["retire"][0])
+        self.removed += retired
+        return BoundaryChange(kinds_changed=retired > 0)

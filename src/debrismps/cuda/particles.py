@@ -110,8 +110,7 @@ class DeviceParticles:
         n = self.size
         self.position_work = cuda.device_array((n, 3))
         self.velocity_work = cuda.device_array((n, 3))
-        self.acceleration = cuda.to_device(np.zeros((n, 3)))  # stays 0 where no pass writes
-        self.collisions = cuda.to_device(np.zeros(n, dtype=np.int32))
+        self.acceleration = cuda.device_array((n, 3))
         self._key = cuda.device_array(n, np.int64)
 
     def extend(self, added: ParticleState) -> None:
@@ -128,11 +127,10 @@ class DeviceParticles:
         self._allocate_work()
         self.layout_version += 1
 
-    def swap_position(self) -> None:
-        self.arrays["position"], self.position_work = self.position_work, self.arrays["position"]
-
-    def swap_velocity(self) -> None:
-        self.arrays["velocity"], self.velocity_work = self.velocity_work, self.arrays["velocity"]
+    def swap(self, name: str) -> None:
+        """The field ``name`` and its work array change places (the double buffer)."""
+        work = f"{name}_work"
+        self.arrays[name], self.__dict__[work] = self.__dict__[work], self.arrays[name]
 
     def host_field(self, name: str) -> np.ndarray:
         return self.arrays[name].copy_to_host()

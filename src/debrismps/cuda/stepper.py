@@ -15,102 +15,19 @@ import time as clock
 import numpy as np
 from numba import cuda
 
-from ..boundaries.inflow import Inflow
-from ..boundaries.outflow import Outflow, parking_offset
-from ..case import CaseError
 from ..kinds import Kind
 from ..neighbours import skin_may_close, spread_of_displacements
 from ..operators.gradient import GRADIENT_FORMS
-from ..operators.kernel import DIMENSIONS, KernelConstants
-from ..rheology import Newtonian, Rheology, Tsubaki
 from ..rheology.base import Neighbourhood
 from ..solver.parts import Parts
-from ..solver.stepper import PHASES, StepCounters, restore_stepper_section, stepper_section
+from ..solver.step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
+from ..solver.stepper import StepCounters, restore_stepper_section, stepper_section
 from ..state import ParticleState
 from . import kernels
 from .device import SIMULATED, THREADS, blocks, require_device
+from .drivers import find_set, run_pass
 from .neighbours import DeviceNeighbourList
 from .particles import DeviceParticles, HostState, Reorder, zero_idle
-
-
-class _DeviceNewtonian:
-    """nu lap(u) on the device for a ``Newtonian`` law."""
-
-    def __init__(self, law: Newtonian, kernel: KernelConstants):
-        self.law = law
-        self.scale = law.kinematic_viscosity * 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)
-
-    def reset(self, particles: DeviceParticles, nl: DeviceNeighbourList) -> None:
-        pass
-
-    def add_acceleration(self, particles, nl, re, period, summary) -> None:
-        if self.law.kinematic_viscosity == 0.0:
-            return  # the acceleration array stays zero
-        p = particles
-        kernels.viscous[blocks(p.size), THREADS](p.position, p.velocity, p.kind, p.normal,
-                                                 nl.start, nl.neighbours, re, period,
-                                                 self.scale, p.acceleration)
-
-    def after_step(self, summary: np.ndarray) -> None:
-        pass
-
-
-class _DeviceTsubaki:
-    """The Tsubaki law on the device: shear rate and stress, then the stress divergence with
-    the variable-viscosity Laplacian (``Tsubaki.add_acceleration``)."""
-
-    def __init__(self, law: Tsubaki, kernel: KernelConstants):
-        p = law.parameters
-        self.law = law
-        self.p = p
-        self.rate_scale = DIMENSIONS / kernel.n0
-        self.divergence_scale = (1.0 / p.density) * DIMENSIONS / kernel.n0
-        self.laplacian_scale = 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)
-        self.coefficients = law.coefficients
-        self._size = -1
-
-    def reset(self, particles: DeviceParticles, nl: DeviceNeighbourList) -> None:
-        n = particles.size
-        if n != self._size:
-            self.rate = cuda.device_array(n)
-            self.stressed = cuda.device_array(n, np.uint8)
-            self._size = n
-        kernels.stressed_flags[blocks(n), THREADS](particles.kind, nl.start, nl.neighbours,
-                                                   self.stressed)
-
-    def add_acceleration(self, particles, nl, re, period, summary) -> None:
-        p, law, n = particles, self.p, particles.size
-        kernels.tsubaki_shear_rate[blocks(n), THREADS](
-            p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
-            self.rate_scale, self.stressed, law.gamma_dot_max, self.rate, summary)
-        kernels.tsubaki_acceleration[blocks(n), THREADS](
-            p.position, p.velocity, p.kind, p.normal, nl.start, nl.neighbours, re, period,
-            self.rate, self.coefficients, -1.0 if law.form == 0 else 1.0,
-            self.divergence_scale, self.laplacian_scale, p.acceleration)
-
-    def after_step(self, summary: np.ndarray) -> None:
-        self.law.capped_total += int(summary[kernels.CAPPED])
-        self.law.max_shear_rate = float(summary[kernels.MAX_SHEAR_RATE])
-
-
-def _open_boundaries(boundaries: list) -> tuple[Inflow | None, Outflow | None]:
-    """The inflow and the outflow among ``boundaries`` (each at most once)."""
-    inflow = [b for b in boundaries if isinstance(b, Inflow)]
-    outflow = [b for b in boundaries if isinstance(b, Outflow)]
-    other = [b for b in boundaries if not isinstance(b, (Inflow, Outflow))]
-    if other or len(inflow) > 1 or len(outflow) > 1:
-        raise CaseError("the CUDA backend supports one inflow and one outflow; use "
-                        "backend = 'cpu'")
-    return (inflow[0] if inflow else None), (outflow[0] if outflow else None)
-
-
-def _device_rheology(rheology: Rheology, kernel: KernelConstants):
-    if isinstance(rheology, Newtonian):
-        return _DeviceNewtonian(rheology, kernel)
-    if isinstance(rheology, Tsubaki):
-        return _DeviceTsubaki(rheology, kernel)
-    raise CaseError(f"the CUDA backend does not support the {rheology.name!r} rheology; use "
-                    f"backend = 'cpu'")
 
 
 class _PhaseClock:
@@ -136,31 +53,37 @@ class _PhaseClock:
 
 class CudaExplicitMPS:
     """Advances a particle state in time on a CUDA device; the CPU ``ExplicitMPS``'s
-    interface and results (to round-off)."""
+    interface and results (to round-off): the same declared step, with the kernels of the
+    CUDA factory (``cuda.drivers``)."""
 
     def __init__(self, parts: Parts):
         self.device = require_device()
         self.domain = domain = parts.domain
         self.kernel = kernel = parts.kernel
-        self.rheology = rheology = parts.rheology
+        self.rheology = parts.rheology
         self.model = model = parts.model
         self.limits = parts.limits
         self.time = parts.time
         self.boundaries = list(parts.boundaries)
-        self._inflow, self._outflow = _open_boundaries(self.boundaries)
         self.counters = StepCounters()
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
         self.last_dt = 0.0
+        self._dt = 0.0
         self.form = GRADIENT_FORMS[model.pressure_gradient]
         self.neighbour_list = DeviceNeighbourList(domain, kernel.re, parts.skin * kernel.d0)
-        self._parking = parking_offset(domain.length, self.neighbour_list.cutoff)
+        self.plan = StepPlan(self.rheology, self.boundaries, kernel, domain, model, self.form,
+                             self.neighbour_list.cutoff)
+        # Each reduced value of each pass has a slot of the summary.
+        self._slots, first = [], kernels.PASS_SLOTS
+        for _, step_pass, _ in self.plan.passes:
+            self._slots.append(tuple(range(first, first + len(step_pass.reduce))))
+            first += len(step_pass.reduce)
         self._reorder = Reorder(domain, self.neighbour_list.grid)
-        self._law = _device_rheology(rheology, kernel)
         self._body_force = cuda.to_device(np.asarray(model.body_force, dtype=np.float64))
         self._period = cuda.to_device(domain.period)
-        self._summary = cuda.device_array(kernels.SUMMARY_SIZE)
-        self._summary_host = np.zeros(kernels.SUMMARY_SIZE)
-        self._clock = _PhaseClock(7)
+        self._summary = cuda.device_array(first)
+        self._summary_host = np.zeros(first)
+        self._clock = _PhaseClock(len(self.plan.passes) + 3)
         self._load(parts.state)
         self._rebuild()
         self._update_density()
@@ -201,7 +124,7 @@ class CudaExplicitMPS:
         start, neighbours, _ = self.neighbour_list.host()
         k = self.kernel
         return Neighbourhood(start, neighbours, k.re, k.n0, k.lam, self.domain.period,
-                             self.fluid, False)
+                             self.fluid)
 
     # --- bookkeeping -----------------------------------------------------------------------
 
@@ -214,24 +137,45 @@ class CudaExplicitMPS:
         self._build_list(p.position)
 
     def _build_list(self, position) -> None:
+        """The list, then idle particles zeroed, the plug-ins' fields zero, the sets found."""
         p = self._particles
         nl = self.neighbour_list
         nl.build(position, p.kind)
         zero_idle(p, nl.active)
-        self._law.reset(p, nl)
+        self._fields = {owner: {f.name: cuda.to_device(np.zeros(p.size, dtype=f.dtype))
+                                for f in owner.fields} for owner in self.plan.owners}
+        self._flags = {s.name: cuda.device_array(p.size, np.uint8) for s, _ in self.plan.sets}
+        self._find_sets()
+
+    def _find_sets(self) -> None:
+        n = self._particles.size
+        for particle_set, owner in self.plan.sets:
+            find_set(particle_set, self._names(owner), n, self._flags[particle_set.name])
+
+    def _names(self, owner, **override) -> dict:
+        p = self._particles
+        fields = {"position": p.position, "velocity": p.velocity, "kind": p.kind,
+                  "normal": p.normal, "number_density": p.number_density,
+                  "pressure": p.pressure, "acceleration": p.acceleration,
+                  "position_work": p.position_work, "velocity_work": p.velocity_work}
+        return self.plan.names(owner, fields, self.neighbour_list, self._period,
+                               self._body_force, self._dt, self._fields, override)
+
+    def _run(self, index: int, swap: bool = True, **override) -> None:
+        _, step_pass, owner = self.plan.passes[index]
+        p = self._particles
+        flags = None if step_pass.over == "all" else self._flags[step_pass.over]
+        run_pass(step_pass, self._names(owner, **override), p.size, flags, self._summary,
+                 self._slots[index])
+        if swap:
+            for name in step_pass.swap:
+                p.swap(name)
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
-        self._collide(0.0)
+        index = [p for _, p, _ in self.plan.passes].index(COLLIDE_AND_COMPRESS)
+        self._run(index, swap=False, limit2=0.0)
         self._particles.step_version += 1
-
-    def _collide(self, collision_distance: float) -> None:
-        p, nl, k, m = self._particles, self.neighbour_list, self.kernel, self.model
-        kernels.collide_and_compress[blocks(p.size), THREADS](
-            p.position, p.velocity, p.kind, p.normal, nl.active, nl.start, nl.neighbours, k.re,
-            k.n0, self._period, collision_distance * collision_distance, m.restitution,
-            m.wall_rule, m.density, m.sound_speed, p.velocity_work, p.number_density,
-            p.pressure, p.collisions)
 
     def _measure(self) -> None:
         """Fill the summary from the current state (one read-back)."""
@@ -242,7 +186,7 @@ class CudaExplicitMPS:
     def _reduce(self) -> None:
         p = self._particles
         kernels.measure[blocks(p.size), THREADS](p.position, self.neighbour_list.reference,
-                                                 p.velocity, p.kind, p.collisions, self._period,
+                                                 p.velocity, p.kind, self._period,
                                                  self._summary)
 
     def speed_stats(self) -> tuple[float, float]:
@@ -271,89 +215,59 @@ class CudaExplicitMPS:
         marks.mark(0)
         if self._needs_rebuild(2.0 * dt * max_speed):
             self._rebuild()
-        p, nl, k, m = self._particles, self.neighbour_list, self.kernel, self.model
-        grid = blocks(p.size)
         kernels.clear_summary[1, 1](self._summary)
+        self._dt = dt
         marks.mark(1)
-
-        self._law.add_acceleration(p, nl, k.re, self._period, self._summary)
-        marks.mark(2)
-
-        kernels.predict[grid, THREADS](p.position, p.velocity, p.kind, p.acceleration,
-                                       self._body_force, dt, p.position_work, p.velocity_work)
-        p.swap_position()
-        p.swap_velocity()
-        marks.mark(3)
-
-        self._collide(m.collision_distance * k.d0)
-        p.swap_velocity()
-        marks.mark(4)
-
-        kernels.correct[grid, THREADS](p.position, p.velocity, p.pressure, p.kind, p.normal,
-                                       nl.start, nl.neighbours, k.re, k.n0, self._period,
-                                       self.form, m.along_wall_normals, m.density, dt,
-                                       p.position_work, p.velocity_work)
-        p.swap_position()
-        p.swap_velocity()
-        marks.mark(5)
-
-        if self._inflow is not None:
-            kernels.release_crossed[grid, THREADS](p.position, p.kind, self._inflow.x_in,
-                                                   self._summary)
-        if self._outflow is not None:
-            kernels.retire_past[grid, THREADS](p.position, p.velocity, p.kind,
-                                               p.number_density, p.pressure,
-                                               self._outflow.x_end, self._parking,
-                                               self._summary)
+        passes = self.plan.passes
+        for index in range(len(passes)):
+            self._run(index)
+            marks.mark(index + 2)
         self._reduce()
-        marks.mark(6)
+        last = len(passes) + 2
+        marks.mark(last)
         self._summary.copy_to_host(self._summary_host)  # the step's one synchronisation
-        p.step_version += 1
+        self._particles.step_version += 1
 
         summary = self._summary_host
-        self._law.after_step(summary)
+        results = {}
+        for (_, step_pass, owner), slots in zip(passes, self._slots):
+            if slots:
+                results.setdefault(owner, {})[step_pass.name] = tuple(
+                    float(summary[k]) for k in slots)
         c = self.counters
         c.steps += 1
-        c.pair_visits += nl.pair_count * self.passes_per_step
-        c.collisions += int(summary[kernels.COLLISIONS])
+        c.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
+        c.collisions += int(results[None]["collide_and_compress"][0])
         self.time += dt
         self.last_dt = dt
         seconds = c.phase_seconds
-        for name, (a, b) in zip(PHASES, ((0, 1), (1, 2), (2, 3), (3, 4), (4, 5))):
-            seconds[name] += marks.seconds(a, b)
-        seconds["neighbours"] += marks.seconds(5, 6)
-        self._open_boundaries_after_step(dt, summary)
+        seconds["neighbours"] += marks.seconds(0, 1) + marks.seconds(last - 1, last)
+        for index, (phase, _, _) in enumerate(passes):
+            seconds[phase] += marks.seconds(index + 1, index + 2)
+        started = clock.perf_counter()
+        self._apply(self.plan.finish(results, self.time, dt, lambda: self._max_id))
+        seconds["neighbours"] += clock.perf_counter() - started
         return dt
 
-    def _open_boundaries_after_step(self, dt: float, summary: np.ndarray) -> None:
-        """The counts of the step's release (inflow plane) and retirement (outflow), both
-        done on the device; the conveyor moved on, and its new slices, made on the host,
-        appended on the device. Released or added particles need a rebuild, as on the CPU."""
-        released = int(summary[kernels.RELEASED])
-        retired = int(summary[kernels.RETIRED])
-        if released or retired:
+    def _apply(self, changes: list) -> None:
+        """The boundaries' changes: particles appended (new inflow slices, made on the host),
+        then a rebuild, or the sets found again where only kinds changed (on the device)."""
+        if any(c.rebuild or c.kinds_changed for c in changes):
             self._particles.layout_version += 1  # kinds changed: the host copy is stale
-        if self._outflow is not None:
-            self._outflow.removed += retired
-        if self._inflow is None:
-            return
-        started = clock.perf_counter()
-        inflow = self._inflow
-        inflow.released += released
-        inflow.advance(dt)
-        added = inflow.new_slices(self.time, lambda: self._max_id)
-        if added is not None:
-            self._particles.extend(added)
-            self._max_id = max(self._max_id, int(added.id.max()))
-        if released or added is not None:
+        for change in changes:
+            if change.added is not None:
+                self._particles.extend(change.added)
+                self._max_id = max(self._max_id, int(change.added.id.max()))
+        if any(c.rebuild or c.added is not None for c in changes):
             self._rebuild()
             self._measure()
-        self.counters.phase_seconds["neighbours"] += clock.perf_counter() - started
+        elif any(c.kinds_changed for c in changes):
+            self._find_sets()
 
     @property
     def passes_per_step(self) -> int:
-        """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
-        return 2 + self.rheology.neighbour_passes
+        """Passes per step that visit the neighbour list."""
+        return self.plan.pair_passes
 
     # --- checkpoints (the CPU stepper's sections: either backend resumes the other's) ------
 

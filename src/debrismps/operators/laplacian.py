@@ -61,18 +61,3 @@ def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours,
     bx, by, bz = velocity_difference_sum(position, velocity, normal, neighbours, split, last,
                                          re, period, True, i)
     return scale * (ax + bx), scale * (ay + by), scale * (az + bz)
-
-
-@njit(parallel=True, fastmath=True, cache=True)
-def add_viscous_acceleration(position, velocity, kind, normal, start, neighbours,
-                             re, n0, lam, period, viscosity, targets, out):
-    """out_i += nu <lap u>_i for the particles ``targets`` (fluid), walls entering through
-    their velocity rule."""
-    scale = viscosity * 2.0 * DIMENSIONS / (lam * n0)
-    for t in prange(targets.shape[0]):
-        i = targets[t]
-        ax, ay, az = viscous_acceleration_at(position, velocity, kind, normal, start,
-                                             neighbours, re, period, scale, i)
-        out[i, 0] += ax
-        out[i, 1] += ay
-        out[i, 2] += az

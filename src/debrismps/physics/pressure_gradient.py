@@ -5,7 +5,7 @@ gradient of ``operators.gradient`` in the form the case chooses (``numerics.pres
 and, with ``wall_pressure = "normal"``, wall neighbours pushing along their wall's normal.
 """
 
-from numba import njit, prange
+from numba import njit
 
 from ..operators.gradient import gradient_at
 
@@ -25,14 +25,3 @@ def correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, 
     position_out[i, 0] = position[i, 0] + dt * dt * ax
     position_out[i, 1] = position[i, 1] + dt * dt * ay
     position_out[i, 2] = position[i, 2] + dt * dt * az
-
-
-@njit(parallel=True, fastmath=True, cache=True)
-def correct(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
-            along_wall_normals, density, dt, targets, position_out, velocity_out):
-    """Steps 6-7 (``correct_at``) for the particles ``targets`` (fluid); the output arrays
-    must already hold x* and u* for every other particle."""
-    for t in prange(targets.shape[0]):
-        correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period,
-                   form, along_wall_normals, density, dt, position_out, velocity_out,
-                   targets[t])

@@ -1,7 +1,13 @@
-"""Constitutive laws, one file each, behind the interface in ``base``."""
+"""Constitutive laws, one file each, behind the interface in ``base``; ``LAWS`` registers
+each by the name a case file gives (``[rheology] law = ...``)."""
 
 from .base import Neighbourhood, Rheology
 from .newtonian import Newtonian
 from .tsubaki import Tsubaki, TsubakiParameters
 
-__all__ = ["Neighbourhood", "Rheology", "Newtonian", "Tsubaki", "TsubakiParameters"]
+LAWS: dict[str, type[Rheology]] = {
+    "newtonian": Newtonian,
+    "tsubaki": Tsubaki,
+}
+
+__all__ = ["LAWS", "Neighbourhood", "Rheology", "Newtonian", "Tsubaki", "TsubakiParameters"]

@@ -1,8 +1,11 @@
 """The interface every rheology (constitutive law) implements.
 
-The solver asks a rheology for one thing per step: the acceleration its stress gives the fluid
-particles, added into an array. It also asks for the largest kinematic viscosity it used, for
-the viscous time-step limit, and for a few numbers to report.
+A law declares the passes that add the acceleration its stress gives the fluid particles,
+(1/rho) div(tau), into ``acceleration`` (``solver.declare``: the particle sets and fields its
+passes need come with them); the step runs them on either backend. After each step it is
+given what its passes reduced, and asked for the largest kinematic viscosity it used (the
+viscous time-step limit) and a few numbers to report. ``rheology/__init__.py`` registers the
+laws by the name a case file gives.
 """
 
 from __future__ import annotations
@@ -12,12 +15,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..state import ParticleState
+from ..solver.declare import PlugIn
 
 
 @dataclass(frozen=True)
 class Neighbourhood:
-    """What a rheology needs to run MPS operators: the neighbour list and the kernel constants."""
+    """The neighbour list and the kernel constants, for measurements on the host."""
 
     start: np.ndarray
     neighbours: np.ndarray
@@ -25,26 +28,23 @@ class Neighbourhood:
     n0: float
     lam: float
     period: np.ndarray
-    fluid: np.ndarray  # indices of the fluid particles, the ones a rheology accelerates
-    rebuilt: bool = False  # True on the first step after the particles were reordered
+    fluid: np.ndarray  # indices of the fluid particles
 
 
-class Rheology(ABC):
+class Rheology(PlugIn, ABC):
     name: str = "rheology"
 
+    @classmethod
     @abstractmethod
-    def add_acceleration(self, state: ParticleState, neighbourhood: Neighbourhood,
-                         acceleration: np.ndarray) -> None:
-        """Add (1/rho) div(tau) of the law to ``acceleration`` for every fluid particle."""
+    def from_case(cls, case) -> "Rheology":
+        """The law of a validated case."""
+
+    def after_step(self, results: dict) -> None:
+        """What the law's passes reduced in the step just taken (by pass name)."""
 
     @abstractmethod
     def max_kinematic_viscosity(self) -> float:
         """The largest (effective) kinematic viscosity of the last evaluation, m^2/s."""
-
-    @property
-    def neighbour_passes(self) -> int:
-        """How many passes over the neighbour list one evaluation makes (for pair counts)."""
-        return 1
 
     def checkpoint_state(self) -> dict:
         """State carried from step to step, for checkpoints (none by default)."""

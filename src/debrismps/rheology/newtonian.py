@@ -2,11 +2,29 @@
 
 from __future__ import annotations
 
-import numpy as np
+from numba import njit
 
-from ..operators.laplacian import add_viscous_acceleration
-from ..state import ParticleState
-from .base import Neighbourhood, Rheology
+from ..operators.kernel import DIMENSIONS
+from ..operators.laplacian import viscous_acceleration_at
+from ..solver.declare import ParticlePass
+from .base import Rheology
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def newtonian_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                              viscous_scale, acceleration, i):
+    """a_i += nu <lap u>_i (``viscous_acceleration_at``; viscous_scale = nu 2 Ds/(lambda n0))."""
+    ax, ay, az = viscous_acceleration_at(position, velocity, kind, normal, start, neighbours,
+                                         re, period, viscous_scale, i)
+    acceleration[i, 0] += ax
+    acceleration[i, 1] += ay
+    acceleration[i, 2] += az
+
+
+VISCOUS = ParticlePass(
+    "viscous", newtonian_acceleration_at, "fluid",
+    ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "period",
+     "viscous_scale", "acceleration"))
 
 
 class Newtonian(Rheology):
@@ -14,22 +32,18 @@ class Newtonian(Rheology):
 
     def __init__(self, kinematic_viscosity: float):
         self.kinematic_viscosity = float(kinematic_viscosity)
+        self.passes = (VISCOUS,) if self.kinematic_viscosity > 0 else ()
 
-    def add_acceleration(self, state: ParticleState, neighbourhood: Neighbourhood,
-                         acceleration: np.ndarray) -> None:
-        if self.kinematic_viscosity == 0.0:
-            return
-        nb = neighbourhood
-        add_viscous_acceleration(state.position, state.velocity, state.kind, state.normal,
-                                 nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                 self.kinematic_viscosity, nb.fluid, acceleration)
+    @classmethod
+    def from_case(cls, case) -> "Newtonian":
+        return cls(case.rheology.kinematic_viscosity)
+
+    def constants(self, kernel, domain, cutoff: float) -> dict:
+        return {"viscous_scale":
+                self.kinematic_viscosity * 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)}
 
     def max_kinematic_viscosity(self) -> float:
         return self.kinematic_viscosity
-
-    @property
-    def neighbour_passes(self) -> int:
-        return 1 if self.kinematic_viscosity > 0 else 0
 
     def report(self) -> dict:
         return {"law": self.name, "kinematic_viscosity": self.kinematic_viscosity}

@@ -25,16 +25,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..kinds import FLUID, WALL_NOSLIP
+from ..operators.divergence import DIVERGENCE_FORMS
 from ..operators.kernel import DIMENSIONS
 from ..operators.pair import gradient_pair
 from ..operators.shear_rate import shear_rate_at
 from ..operators.wall_rules import mirrored_velocity, slip_neighbours_from
-from ..state import ParticleState
-from .base import Neighbourhood, Rheology
+from ..solver.declare import Field, ParticlePass, ParticleSet
+from .base import Rheology
 
 PRESETS = ("coulomb", "collision-angle", "shear-only", "custom")
 SHEAR_FORMS = ("viscosity", "tensor")
@@ -109,16 +109,6 @@ def is_stressed_at(kind, start, neighbours, i):
     return False
 
 
-@njit(parallel=True, cache=True)
-def stressed_particles(kind, start, neighbours):
-    """The particles that need a stress (``is_stressed_at``)."""
-    n = kind.shape[0]
-    keep = np.zeros(n, dtype=np.bool_)
-    for i in prange(n):
-        keep[i] = is_stressed_at(kind, start, neighbours, i)
-    return np.flatnonzero(keep)
-
-
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
 def capped_shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
                          rate_scale, gamma_dot_max, rate, i):
@@ -132,22 +122,6 @@ def capped_shear_rate_at(position, velocity, kind, normal, start, neighbours, re
         capped = 1
     rate[i] = g
     return capped, (abs(g) if kind[i] == FLUID else 0.0)
-
-
-@njit(parallel=True, fastmath=True, cache=True)
-def capped_shear_rate(position, velocity, kind, normal, start, neighbours, re, n0, period,
-                      gamma_dot_max, targets, rate):
-    """``capped_shear_rate_at`` for the particles ``targets``; returns (cap uses, largest |g|
-    of a fluid particle). The other particles keep rate 0: no stress, background viscosity."""
-    scale = DIMENSIONS / n0
-    n = targets.shape[0]
-    capped = np.zeros(n, dtype=np.int64)
-    fluid_rate = np.zeros(n)
-    for t in prange(n):
-        capped[t], fluid_rate[t] = capped_shear_rate_at(
-            position, velocity, kind, normal, start, neighbours, re, period, scale,
-            gamma_dot_max, rate, targets[t])
-    return capped.sum(), (fluid_rate.max() if n > 0 else 0.0)
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -233,22 +207,30 @@ def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
             divergence_scale * (a2 + c2) + laplacian_scale * (b2 + d2))
 
 
-@njit(parallel=True, fastmath=True, cache=True)
-def add_tsubaki_acceleration(position, velocity, kind, normal, start, neighbours, re, n0, lam,
-                             period, rate, coefficients, form_sign, inverse_density, targets,
-                             out):
-    """out_i += (1/rho) div(tau)_i + div(nu grad u)_i for the particles ``targets``
-    (``tsubaki_acceleration_at``)."""
-    divergence_scale = inverse_density * DIMENSIONS / n0
-    laplacian_scale = 2.0 * DIMENSIONS / (lam * n0)
-    for t in prange(targets.shape[0]):
-        i = targets[t]
-        a0, a1, a2 = tsubaki_acceleration_at(position, velocity, kind, normal, start,
-                                             neighbours, re, period, rate, coefficients,
-                                             form_sign, divergence_scale, laplacian_scale, i)
-        out[i, 0] += a0
-        out[i, 1] += a1
-        out[i, 2] += a2
+@njit(inline="always", fastmath=True, cache=True)
+def add_tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
+                                rate, coefficients, form_sign, divergence_scale,
+                                laplacian_scale, acceleration, i):
+    """a_i += (1/rho) div(tau)_i + div(nu grad u)_i (``tsubaki_acceleration_at``)."""
+    a0, a1, a2 = tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
+                                         re, period, rate, coefficients, form_sign,
+                                         divergence_scale, laplacian_scale, i)
+    acceleration[i, 0] += a0
+    acceleration[i, 1] += a1
+    acceleration[i, 2] += a2
+
+
+NEIGHBOURS = ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "period")
+STRESSED = ParticleSet("stressed", is_stressed_at, ("kind", "start", "neighbours"))
+# The capped shear rate of the stressed particles; the others keep rate 0: no stress,
+# background viscosity. Reduced: the cap's uses, the largest |g| of a fluid particle.
+SHEAR_RATE = ParticlePass("shear_rate", capped_shear_rate_at, "stressed",
+                          NEIGHBOURS + ("rate_scale", "gamma_dot_max", "rate"),
+                          reduce=("sum", "max"))
+# The stress divergence fused with the viscous term.
+STRESS = ParticlePass("stress", add_tsubaki_acceleration_at, "fluid",
+                      NEIGHBOURS + ("rate", "coefficients", "form_sign", "divergence_scale",
+                                    "laplacian_scale", "acceleration"))
 
 
 @dataclass(frozen=True)
@@ -266,6 +248,9 @@ class TsubakiParameters:
 
 class Tsubaki(Rheology):
     name = "tsubaki"
+    passes = (SHEAR_RATE, STRESS)
+    sets = (STRESSED,)
+    fields = (Field("rate"),)
 
     def __init__(self, parameters: TsubakiParameters):
         if parameters.shear not in SHEAR_FORMS:
@@ -273,7 +258,19 @@ class Tsubaki(Rheology):
         self.parameters = parameters
         self.capped_total = 0
         self.max_shear_rate = 0.0
-        self._size = -1
+
+    @classmethod
+    def from_case(cls, case) -> "Tsubaki":
+        law = case.rheology
+        a_xz, a_xx, a_zz = tensor_coefficients(law.A, law.mu, law.A_custom)
+        d_m = law.d_m if law.d_m is not None else case.particles.d0
+        return cls(TsubakiParameters(
+            k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
+            a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
+            background_viscosity=law.background_viscosity,
+            form=DIVERGENCE_FORMS[law.stress_pair],
+            gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf,
+            shear=law.shear))
 
     @property
     def coefficients(self) -> tuple:
@@ -281,25 +278,16 @@ class Tsubaki(Rheology):
         return law_coefficients(p.k0, p.a_xz, p.a_xx, p.a_zz, p.density,
                                 p.background_viscosity, p.shear == "tensor")
 
-    def _allocate(self, state: ParticleState, nb: Neighbourhood) -> None:
-        self._rate = np.zeros(state.size)
-        self._stressed = stressed_particles(state.kind, nb.start, nb.neighbours)
-        self._size = state.size
-
-    def add_acceleration(self, state: ParticleState, neighbourhood: Neighbourhood,
-                         acceleration: np.ndarray) -> None:
+    def constants(self, kernel, domain, cutoff: float) -> dict:
         p = self.parameters
-        nb = neighbourhood
-        if nb.rebuilt or self._size != state.size:
-            self._allocate(state, nb)  # the particles were reordered: start from clean arrays
-        capped, self.max_shear_rate = capped_shear_rate(
-            state.position, state.velocity, state.kind, state.normal, nb.start, nb.neighbours,
-            nb.re, nb.n0, nb.period, p.gamma_dot_max, self._stressed, self._rate)
+        return {"rate_scale": DIMENSIONS / kernel.n0, "gamma_dot_max": p.gamma_dot_max,
+                "coefficients": self.coefficients, "form_sign": -1.0 if p.form == 0 else 1.0,
+                "divergence_scale": (1.0 / p.density) * DIMENSIONS / kernel.n0,
+                "laplacian_scale": 2.0 * DIMENSIONS / (kernel.lam * kernel.n0)}
+
+    def after_step(self, results: dict) -> None:
+        capped, self.max_shear_rate = results["shear_rate"]
         self.capped_total += int(capped)
-        add_tsubaki_acceleration(state.position, state.velocity, state.kind, state.normal,
-                                 nb.start, nb.neighbours, nb.re, nb.n0, nb.lam, nb.period,
-                                 self._rate, self.coefficients, -1.0 if p.form == 0 else 1.0,
-                                 1.0 / p.density, nb.fluid, acceleration)
 
     def effective_viscosity(self, shear_rate: float) -> float:
         """nu_eff = K0 |A_xz| |du/dz| / rho, m^2/s."""
@@ -309,17 +297,12 @@ class Tsubaki(Rheology):
     def max_kinematic_viscosity(self) -> float:
         return self.effective_viscosity(self.max_shear_rate) + self.parameters.background_viscosity
 
-    @property
-    def neighbour_passes(self) -> int:
-        return 2  # shear rate; stress divergence fused with the viscous term
-
     def checkpoint_state(self) -> dict:
         return {"capped_total": self.capped_total, "max_shear_rate": self.max_shear_rate}
 
     def restore_state(self, data: dict) -> None:
         self.capped_total = int(data["capped_total"])
         self.max_shear_rate = float(data["max_shear_rate"])
-        self._size = -1
 
     def report(self) -> dict:
         p = self.parameters

@@ -9,15 +9,11 @@ the very same state.
 
 from __future__ import annotations
 
-import math
-
 from ..boundaries import Inflow, Outflow
 from ..case import Case
 from ..geometry import build
-from ..operators.divergence import DIVERGENCE_FORMS
 from ..operators.kernel import KernelConstants
-from ..rheology import Newtonian, Rheology, Tsubaki, TsubakiParameters
-from ..rheology.tsubaki import stress_coefficient, tensor_coefficients
+from ..rheology import LAWS, Rheology
 from ..state import ParticleState
 from .parts import FluidModel, Parts
 from .timestep import TimeStepLimits
@@ -39,17 +35,7 @@ def assemble(case: Case) -> Parts:
 
 
 def build_rheology(case: Case) -> Rheology:
-    law = case.rheology
-    if law.law == "newtonian":
-        return Newtonian(law.kinematic_viscosity)
-    a_xz, a_xx, a_zz = tensor_coefficients(law.A, law.mu, law.A_custom)
-    d_m = law.d_m if law.d_m is not None else case.particles.d0
-    return Tsubaki(TsubakiParameters(
-        k0=stress_coefficient(law.beta, law.k_M, law.sigma, d_m, law.C, law.C_star),
-        a_xz=a_xz, a_xx=a_xx, a_zz=a_zz, density=case.bulk_density(),
-        background_viscosity=law.background_viscosity, form=DIVERGENCE_FORMS[law.stress_pair],
-        gamma_dot_max=law.gamma_dot_max if law.gamma_dot_max is not None else math.inf,
-        shear=law.shear))
+    return LAWS[case.rheology.law].from_case(case)
 
 
 def build_boundaries(case: Case, state: ParticleState) -> tuple[ParticleState, tuple]:

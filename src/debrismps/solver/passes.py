@@ -1,14 +1,14 @@
-"""The prediction and the fused collision-and-density pass of one explicit MPS step (METHOD §2),
-each a numba kernel; the pressure-gradient correction is ``physics.pressure_gradient``.
+"""The per-particle rules of the prediction and of the fused collision-and-density pass of one
+explicit MPS step (METHOD §2); the pressure-gradient correction is ``physics.pressure_gradient``
+and the step that runs them is declared in ``solver.step``.
 
-Each kernel visits one particle per iteration and gathers from its neighbours; it reads one
-set of arrays and writes another, so the result does not depend on the visiting order.
+Each rule updates one particle and gathers from its neighbours; it reads one set of arrays
+and writes another, so the result does not depend on the visiting order.
 """
 
 import math
 
-import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..kinds import FLUID, INLET
 from ..operators.kernel import weight
@@ -37,21 +37,12 @@ def predict_at(position, velocity, kind, acceleration, body_force, dt, position_
             position_out[i, a] = position[i, a]
 
 
-@njit(parallel=True, fastmath=True, cache=True)
-def predict(position, velocity, kind, acceleration, body_force, dt, position_out, velocity_out):
-    """Steps 2-3 (``predict_at``) for every particle."""
-    for i in prange(position.shape[0]):
-        predict_at(position, velocity, kind, acceleration, body_force, dt, position_out,
-                   velocity_out, i)
-
-
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
 def collide_and_compress_at(position, velocity, kind, normal, start, neighbours, re, n0, period,
                             limit2, restitution, wall_rule, density, sound_speed, velocity_out,
-                            number_density, pressure, collisions, slot, i):
+                            number_density, pressure, i):
     """Steps 4-5 for particle i: its velocity after the collisions at x* (if it is fluid),
-    its number density and pressure at x*; adds how many collisions changed it to
-    ``collisions[slot]``.
+    its number density and pressure at x*; returns how many collisions changed it.
 
     The density loop also finds the nearest neighbour; only a fluid particle with one
     closer than the collision distance (a few in ten thousand) runs the collision loop.
@@ -69,6 +60,7 @@ def collide_and_compress_at(position, velocity, kind, normal, start, neighbours,
     cx = 0.0
     cy = 0.0
     cz = 0.0
+    collisions = 0
     if kind[i] == FLUID and nearest2 < limit2:
         for k in range(start[i], start[i + 1]):
             j = neighbours[k]
@@ -77,7 +69,7 @@ def collide_and_compress_at(position, velocity, kind, normal, start, neighbours,
                 ex, ey, ez = impulse_from(ux, uy, uz, velocity, kind, normal, j, dx, dy, dz,
                                           r2, restitution, wall_rule)
                 if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                    collisions[slot] += 1
+                    collisions += 1
                 cx += ex
                 cy += ey
                 cz += ez
@@ -86,27 +78,7 @@ def collide_and_compress_at(position, velocity, kind, normal, start, neighbours,
     velocity_out[i, 2] = uz + cz
     number_density[i] = total
     pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
-
-
-@njit(parallel=True, fastmath=True, cache=True)
-def collide_and_compress(position, velocity, kind, normal, start, neighbours, re, n0, period,
-                         collision_distance, restitution, wall_rule, density, sound_speed,
-                         targets, velocity_out, number_density, pressure):
-    """Steps 4-5 fused (``collide_and_compress_at``) for the particles ``targets`` (those with
-    a neighbour list); ``velocity_out`` must already hold u* for the others. Returns the
-    number of collisions.
-
-    Collisions change velocities only, so the number density at x* can be summed in the same
-    neighbour loop.
-    """
-    limit2 = collision_distance * collision_distance
-    collisions = np.zeros(targets.shape[0], dtype=np.int64)
-    for t in prange(targets.shape[0]):
-        collide_and_compress_at(position, velocity, kind, normal, start, neighbours, re, n0,
-                                period, limit2, restitution, wall_rule, density, sound_speed,
-                                velocity_out, number_density, pressure, collisions, t,
-                                targets[t])
-    return collisions.sum()
+    return collisions
 
 
 @njit(inline="always", cache=True)  # no fastmath: it must see NaN and infinity

@@ -1,8 +1,10 @@
-"""The explicit MPS time step (METHOD §2), composed from the particle passes.
+"""The explicit MPS time step (METHOD §2) on the CPU: the declared step (``solver.step``) run
+with the CPU factory's drivers (``solver.drivers``).
 
-One step: neighbour list (rebuilt only when the skin may be closed), the rheology's viscous
-acceleration, prediction, collisions with number density and pressure, pressure-gradient
-correction. Fields are double-buffered: a pass reads one set of arrays and writes the other.
+One step: neighbour list (rebuilt only when the skin may be closed), then every pass of the
+step in order: the law's acceleration, prediction, collisions with number density and
+pressure, pressure-gradient correction, the open boundaries' rules; then the boundaries'
+changes. Fields are double-buffered: a pass reads one set of arrays and writes the other.
 """
 
 from __future__ import annotations
@@ -15,13 +17,12 @@ import numpy as np
 from ..kinds import Kind
 from ..neighbours import NeighbourList
 from ..operators.gradient import GRADIENT_FORMS
-from ..physics.pressure_gradient import correct
 from ..rheology.base import Neighbourhood
 from ..state import ParticleState
+from .drivers import find_set, run_pass
 from .parts import Parts
-from .passes import collide_and_compress, fluid_speed_stats, predict
-
-PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
+from .passes import fluid_speed_stats
+from .step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
 
 
 @dataclass
@@ -49,10 +50,11 @@ class ExplicitMPS:
         self.counters = StepCounters()
         self.body_force = np.asarray(self.model.body_force, dtype=np.float64)
         self.form = GRADIENT_FORMS[self.model.pressure_gradient]
-        # Open boundaries (inflow, outflow): each has ``apply(stepper) -> bool``, called after
-        # every step; True means it added, removed or re-kinded particles.
         self.boundaries = list(parts.boundaries)
+        self.plan = StepPlan(self.rheology, self.boundaries, self.kernel, self.domain,
+                             self.model, self.form, self.neighbour_list.cutoff)
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
+        self._dt = 0.0
         self._rebuild()
         self._update_density()
 
@@ -66,10 +68,12 @@ class ExplicitMPS:
     # --- bookkeeping ------------------------------------------------------------------------
 
     def _allocate(self) -> None:
+        """Work arrays, and the plug-ins' fields (zero) for the particles as now ordered."""
         n = self.state.size
-        self._position_work = np.empty((n, 3))
-        self._velocity_work = np.empty((n, 3))
+        self._work = {"position": np.empty((n, 3)), "velocity": np.empty((n, 3))}
         self._acceleration = np.zeros((n, 3))
+        self._fields = {owner: {f.name: np.zeros(n, dtype=f.dtype) for f in owner.fields}
+                        for owner in self.plan.owners}
 
     def _rebuild(self) -> None:
         """Drop particles that left the box, wrap periodic axes, sort by cell, list pairs."""
@@ -86,33 +90,56 @@ class ExplicitMPS:
         state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
         moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
         self.neighbour_list.build(state.position, moving=moving, kind=state.kind)
-        self.fluid = np.flatnonzero(state.kind == Kind.FLUID)
-        self.listed = np.flatnonzero(self.neighbour_list.active)
-        idle = ~self.neighbour_list.active  # beyond reach of the flow: in no sum until a rebuild
-        state.number_density[idle] = 0.0
-        state.pressure[idle] = 0.0
-        self._allocate()
-        self._rebuilt = True
+        self._listed_anew()
 
-    def fluid_changed(self) -> None:
-        """Particles stopped being fluid without a rebuild (retired at an outflow)."""
-        self.fluid = np.flatnonzero(self.state.kind == Kind.FLUID)
+    def _listed_anew(self) -> None:
+        """After a build of the list: idle particles zeroed, arrays and sets made anew."""
+        idle = ~self.neighbour_list.active  # beyond reach of the flow: in no sum until a rebuild
+        self.state.number_density[idle] = 0.0
+        self.state.pressure[idle] = 0.0
+        self._allocate()
+        self._find_sets()
+
+    def _find_sets(self) -> None:
+        self._sets = {s.name: find_set(s, self._names(owner)) for s, owner in self.plan.sets}
+
+    @property
+    def fluid(self) -> np.ndarray:
+        return self._sets["fluid"]
+
+    @property
+    def listed(self) -> np.ndarray:
+        return self._sets["listed"]
 
     @property
     def neighbourhood(self) -> Neighbourhood:
         nl = self.neighbour_list
         return Neighbourhood(nl.start, nl.neighbours, self.kernel.re, self.kernel.n0,
-                             self.kernel.lam, nl.period, self.fluid, self._rebuilt)
+                             self.kernel.lam, nl.period, self.fluid)
+
+    def _names(self, owner, **override) -> dict:
+        s = self.state
+        fields = {"position": s.position, "velocity": s.velocity, "kind": s.kind,
+                  "normal": s.normal, "number_density": s.number_density,
+                  "pressure": s.pressure, "acceleration": self._acceleration,
+                  "position_work": self._work["position"],
+                  "velocity_work": self._work["velocity"]}
+        return self.plan.names(owner, fields, self.neighbour_list, self.neighbour_list.period,
+                               self.body_force, self._dt, self._fields, override)
+
+    def _run(self, step_pass, owner, swap: bool = True, **override) -> tuple:
+        over = None if step_pass.over == "all" else self._sets[step_pass.over]
+        values = run_pass(step_pass, self._names(owner, **override), over)
+        if swap:
+            for name in step_pass.swap:
+                work = self._work[name]
+                self._work[name] = getattr(self.state, name)
+                setattr(self.state, name, work)
+        return values
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
-        s = self.state
-        nb = self.neighbourhood
-        m = self.model
-        collide_and_compress(s.position, s.velocity, s.kind, s.normal, nb.start, nb.neighbours,
-                             nb.re, nb.n0, nb.period, 0.0, m.restitution, m.wall_rule,
-                             m.density, m.sound_speed, self.listed, self._velocity_work,
-                             s.number_density, s.pressure)
+        self._run(COLLIDE_AND_COMPRESS, None, swap=False, limit2=0.0)
 
     def speed_stats(self) -> tuple[float, float]:
         return fluid_speed_stats(self.state.velocity, self.state.kind)
@@ -132,58 +159,36 @@ class ExplicitMPS:
         if dt is None:
             dt = self._dt_for(max_speed)
 
-        t0 = clock()
+        started = clock()
         if self.neighbour_list.needs_rebuild(self.state.position, 2.0 * dt * max_speed,
                                              self.state.kind):
             self._rebuild()
-        s = self.state
-        nb = self.neighbourhood
-        m = self.model
-        t1 = clock()
+        seconds["neighbours"] += clock() - started
 
-        acceleration = self._acceleration
-        acceleration[:] = 0.0
-        self.rheology.add_acceleration(s, nb, acceleration)
-        self._rebuilt = False
-        t2 = clock()
+        self._dt = dt
+        results = {}
+        for phase, step_pass, owner in self.plan.passes:
+            started = clock()
+            values = self._run(step_pass, owner)
+            if step_pass.reduce:
+                results.setdefault(owner, {})[step_pass.name] = values
+            seconds[phase] += clock() - started
 
-        predict(s.position, s.velocity, s.kind, acceleration, self.body_force, dt,
-                self._position_work, self._velocity_work)
-        self._swap_position()
-        self._swap_velocity()
-        t3 = clock()
-
-        np.copyto(self._velocity_work, s.velocity)
-        self.counters.collisions += collide_and_compress(
-            s.position, s.velocity, s.kind, s.normal, nb.start, nb.neighbours, nb.re, nb.n0,
-            nb.period, m.collision_distance * self.kernel.d0, m.restitution, m.wall_rule,
-            m.density, m.sound_speed, self.listed, self._velocity_work, s.number_density,
-            s.pressure)
-        self._swap_velocity()
-        t4 = clock()
-
-        np.copyto(self._position_work, s.position)  # particles that are not fluid keep x*, u*
-        np.copyto(self._velocity_work, s.velocity)
-        correct(s.position, s.velocity, s.pressure, s.normal, nb.start, nb.neighbours, nb.re,
-                nb.n0, nb.period, self.form, m.along_wall_normals, m.density, dt, self.fluid,
-                self._position_work, self._velocity_work)
-        self._swap_position()
-        self._swap_velocity()
-        t5 = clock()
-
+        started = clock()
         self.counters.steps += 1
         self.counters.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
+        self.counters.collisions += int(results[None]["collide_and_compress"][0])
         self.time += dt
         self.last_dt = dt
-        changed = False
-        for boundary in self.boundaries:
-            changed |= bool(boundary.apply(self))
-        if changed:
+        changes = self.plan.finish(results, self.time, dt, lambda: self.state.id.max())
+        for change in changes:
+            if change.added is not None:
+                self.state = self.state.extended(change.added)
+        if any(c.rebuild or c.added is not None for c in changes):
             self._rebuild()
-        t6 = clock()
-        for name, seconds_spent in zip(PHASES, (t1 - t0 + t6 - t5, t2 - t1, t3 - t2, t4 - t3,
-                                                t5 - t4)):
-            seconds[name] += seconds_spent
+        elif any(c.kinds_changed for c in changes):
+            self._find_sets()
+        seconds["neighbours"] += clock() - started
         return dt
 
     # --- checkpoints (``io.checkpoint`` composes the sections) -----------------------------
@@ -203,22 +208,14 @@ class ExplicitMPS:
         moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
         self.neighbour_list.build(np.ascontiguousarray(section["list_reference"]),
                                   moving=moving, kind=kind)
-        self.fluid = np.flatnonzero(kind == Kind.FLUID)
-        self.listed = np.flatnonzero(self.neighbour_list.active)
         self._allocate()
-        self._rebuilt = True
+        self._find_sets()
         restore_stepper_section(self, section)
 
     @property
     def passes_per_step(self) -> int:
-        """Neighbour-list passes per step: the rheology's, collision+density, pressure."""
-        return 2 + self.rheology.neighbour_passes
-
-    def _swap_position(self) -> None:
-        self.state.position, self._position_work = self._position_work, self.state.position
-
-    def _swap_velocity(self) -> None:
-        self.state.velocity, self._velocity_work = self._velocity_work, self.state.velocity
+        """Passes per step that visit the neighbour list."""
+        return self.plan.pair_passes
 
 
 def stepper_section(stepper, list_reference: np.ndarray) -> dict:

@@ -1,0 +1,94 @@
+"""The words the step is declared in: passes over sets of particles, and per-particle fields.
+
+A ``ParticlePass`` names a per-particle rule (an ``@njit`` function ``rule(*args, i)``), the
+set of particles it visits and the names of its arguments; each backend's factory turns it
+into a driver (``solver.drivers`` for the CPU, ``cuda.drivers`` for the device), so a rule is
+written once and declared once. The arguments are looked up by name when the pass runs: the
+step's own (``STEP_NAMES``), then the constants and fields of the plug-in that declared it.
+
+A rule writes its outputs into the arrays it is given and returns the numbers the pass
+reduces over its particles, one per entry of ``reduce`` ("sum", or "max" of values that are
+never negative). ``keep`` lists (input, output) pairs of (n, 3) arrays: a particle the pass
+does not visit keeps its input row. ``swap`` lists the fields whose work arrays become the
+field after the pass (the double buffer of ``solver.stepper``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+# What every pass can ask for by name. Particle fields (the ``*_work`` arrays are the double
+# buffer) and flags, the neighbour list and the kernel constants, the fluid model and the step.
+STEP_NAMES = (
+    "position", "velocity", "kind", "normal", "number_density", "pressure", "acceleration",
+    "position_work", "velocity_work", "active",
+    "start", "neighbours", "period", "re", "n0", "lam", "d0",
+    "density", "sound_speed", "restitution", "wall_rule", "limit2", "form",
+    "along_wall_normals", "body_force", "dt",
+)
+REDUCTIONS = ("sum", "max")
+# Names the generated drivers use themselves.
+RESERVED = ("i", "t", "n", "a", "targets", "flags", "summary", "rule", "np", "prange", "cuda",
+            "float64")
+
+
+@dataclass(frozen=True)
+class ParticleSet:
+    """The particles a pass visits: those for which ``rule(*args, i)`` is true, found again
+    at every build of the neighbour list and whenever a boundary changed particle kinds."""
+
+    name: str
+    rule: Callable
+    args: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Field:
+    """A per-particle array a plug-in keeps: zero at every build of the neighbour list (the
+    particles may have been reordered), then written by its passes."""
+
+    name: str
+    dtype: type = np.float64
+
+
+@dataclass(frozen=True)
+class ParticlePass:
+    """One pass of the step: ``rule(*args, i)`` for every particle i of the set ``over``
+    ("all", or a ``ParticleSet``'s name)."""
+
+    name: str
+    rule: Callable
+    over: str
+    args: tuple[str, ...]
+    reduce: tuple[str, ...] = ()
+    keep: tuple[tuple[str, str], ...] = ()
+    swap: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        bad = [r for r in self.reduce if r not in REDUCTIONS]
+        if bad:
+            raise ValueError(f"pass {self.name!r}: reductions {bad} are not one of {REDUCTIONS}")
+        clash = [a for a in self.args if a in RESERVED]
+        if clash:
+            raise ValueError(f"pass {self.name!r}: argument names {clash} are reserved")
+
+    @property
+    def visits_neighbours(self) -> bool:
+        """Whether the rule loops over the neighbour list (for the pair-visit counts)."""
+        return "neighbours" in self.args
+
+
+class PlugIn:
+    """What the step asks of a law or an open boundary: the passes, sets and fields it
+    declares, and the constants its rules take by name (from the kernel constants, the
+    domain and the neighbour-list cutoff)."""
+
+    passes: tuple[ParticlePass, ...] = ()
+    sets: tuple[ParticleSet, ...] = ()
+    fields: tuple[Field, ...] = ()
+
+    def constants(self, kernel, domain, cutoff: float) -> dict:
+        return {}

@@ -1,0 +1,93 @@
+"""The CPU factory: a numba ``prange`` driver for each declared pass and particle set.
+
+A pass over "all" loops ``i`` over every particle; a pass over a set loops over the set's
+indices. Each reduced value is kept per iteration and summed (or its largest taken) after
+the loop, so the result does not depend on how the iterations are shared among threads.
+A driver is compiled with the rule's own ``fastmath`` setting (an inlined rule is compiled
+as part of its driver).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from .codegen import load, rule_import
+from .declare import ParticlePass, ParticleSet
+
+
+def _fastmath(rule) -> bool:
+    return bool(getattr(rule, "targetoptions", {}).get("fastmath", False))
+
+
+@functools.cache
+def pass_driver(rule, over_all: bool, args: tuple, reduce: tuple):
+    """``drive(n or targets, *args)`` -> the reduced values (a tuple)."""
+    arguments = ", ".join(args)
+    call = f"rule({arguments}, i)" if args else "rule(i)"
+    first = "n" if over_all else "targets"
+    lines = [
+        "import numpy as np",
+        "from numba import njit, prange",
+        rule_import(rule, "rule"),
+        "",
+        "",
+        f"@njit(parallel=True, fastmath={_fastmath(rule)}, cache=True)",
+        f"def drive({first}, {arguments}):",
+    ]
+    if not over_all:
+        lines.append("    n = targets.shape[0]")
+    lines += [f"    r{k} = np.zeros(n)" for k in range(len(reduce))]
+    lines.append("    for t in prange(n):")
+    lines.append("        i = t" if over_all else "        i = targets[t]")
+    outputs = ", ".join(f"r{k}[t]" for k in range(len(reduce)))
+    lines.append(f"        {outputs} = {call}" if reduce else f"        {call}")
+    reduced = [f"r{k}.sum()" if op == "sum" else f"(r{k}.max() if n > 0 else 0.0)"
+               for k, op in enumerate(reduce)]
+    lines.append(f"    return ({', '.join(reduced)},)" if reduce else "    return 0")
+    return load("\n".join(lines) + "\n", "cpu_pass").drive
+
+
+@functools.cache
+def set_driver(rule, args: tuple):
+    """``drive(n, *args)`` -> the indices of the particles for which the rule is true."""
+    arguments = ", ".join(args)
+    source = "\n".join([
+        "import numpy as np",
+        "from numba import njit, prange",
+        rule_import(rule, "rule"),
+        "",
+        "",
+        "@njit(parallel=True, cache=True)",
+        f"def drive(n, {arguments}):",
+        "    flags = np.zeros(n, dtype=np.bool_)",
+        "    for i in prange(n):",
+        f"        flags[i] = rule({arguments}, i)",
+        "    return np.flatnonzero(flags)",
+    ]) + "\n"
+    return load(source, "cpu_set").drive
+
+
+def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = None) -> tuple:
+    """Run ``step_pass`` with its arguments taken from ``names``: over every particle, or over
+    ``targets`` (the indices of its set); the particles it does not visit keep their input
+    rows. Returns what it reduced."""
+    p = step_pass
+    args = tuple(names[a] for a in p.args)
+    drive = pass_driver(p.rule, p.over == "all", p.args, p.reduce)
+    if p.over == "all":
+        n = names["kind"].shape[0]
+        values = drive(n, *args)
+    else:
+        for source, target in p.keep:
+            np.copyto(names[target], names[source])
+        values = drive(targets, *args)
+    return tuple(float(v) for v in values) if p.reduce else ()
+
+
+def find_set(particle_set: ParticleSet, names: dict) -> np.ndarray:
+    """The indices of the particles in ``particle_set``."""
+    s = particle_set
+    drive = set_driver(s.rule, s.args)
+    return drive(names["kind"].shape[0], *(names[a] for a in s.args))

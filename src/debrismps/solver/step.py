@@ -1,0 +1,125 @@
+"""The explicit MPS step (METHOD §2), declared once as an ordered list of passes.
+
+    clear a -> the law's passes (a += (1/rho) div tau) -> predict x*, u* -> collisions,
+    number density and pressure at x* -> pressure-gradient correction -> the open
+    boundaries' passes (release, retire)
+
+Each backend runs this list with the drivers its factory makes from it (``solver.drivers``,
+``cuda.drivers``): a law or a boundary adds its passes by declaring them, nothing else.
+The phases name the parts of the step whose time ``bench`` reports.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from ..kinds import FLUID
+from ..physics.pressure_gradient import correct_at
+from .declare import ParticlePass, ParticleSet
+from .passes import collide_and_compress_at, predict_at
+
+PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
+
+
+@njit(inline="always", cache=True)
+def is_fluid_at(kind, i):
+    return kind[i] == FLUID
+
+
+@njit(inline="always", cache=True)
+def is_listed_at(active, i):
+    """Whether particle i has a neighbour list row (is within reach of the flow)."""
+    return active[i]
+
+
+@njit(inline="always", cache=True)
+def clear_row_at(array, i):
+    for a in range(3):
+        array[i, a] = 0.0
+
+
+FLUID_SET = ParticleSet("fluid", is_fluid_at, ("kind",))
+LISTED_SET = ParticleSet("listed", is_listed_at, ("active",))
+
+CLEAR_ACCELERATION = ParticlePass("clear_acceleration", clear_row_at, "all", ("acceleration",))
+PREDICT = ParticlePass(
+    "predict", predict_at, "all",
+    ("position", "velocity", "kind", "acceleration", "body_force", "dt", "position_work",
+     "velocity_work"),
+    swap=("position", "velocity"))
+COLLIDE_AND_COMPRESS = ParticlePass(
+    "collide_and_compress", collide_and_compress_at, "listed",
+    ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "n0", "period",
+     "limit2", "restitution", "wall_rule", "density", "sound_speed", "velocity_work",
+     "number_density", "pressure"),
+    reduce=("sum",), keep=(("velocity", "velocity_work"),), swap=("velocity",))
+CORRECT = ParticlePass(
+    "correct", correct_at, "fluid",
+    ("position", "velocity", "pressure", "normal", "start", "neighbours", "re", "n0", "period",
+     "form", "along_wall_normals", "density", "dt", "position_work", "velocity_work"),
+    keep=(("position", "position_work"), ("velocity", "velocity_work")),
+    swap=("position", "velocity"))
+
+
+def step_passes(law, boundaries) -> tuple:
+    """The step: (phase, pass, owner) in order; the owner (the law, a boundary or None for
+    the step's own) supplies the pass's constants and fields."""
+    return ((("viscosity", CLEAR_ACCELERATION, None),)
+            + tuple(("viscosity", p, law) for p in law.passes)
+            + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None),
+               ("pressure_gradient", CORRECT, None))
+            + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
+
+
+def particle_sets(law, boundaries) -> tuple:
+    """(set, owner) for the step's own sets and those the plug-ins declare."""
+    return ((FLUID_SET, None), (LISTED_SET, None), *((s, law) for s in law.sets),
+            *((s, b) for b in boundaries for s in b.sets))
+
+
+class StepPlan:
+    """The declared step of one stepper: its passes and sets, each with its owner's
+    constants (the law, a boundary, or none for the step's own), and how many passes visit
+    the neighbour list. Either backend runs it."""
+
+    def __init__(self, rheology, boundaries, kernel, domain, model, form: int, cutoff: float):
+        self.kernel = kernel
+        self.model = model
+        self.form = form
+        self.passes = step_passes(rheology, boundaries)
+        self.sets = particle_sets(rheology, boundaries)
+        self.owners = (rheology, *boundaries)
+        self.constants = {None: {}}
+        for owner in self.owners:
+            self.constants[owner] = owner.constants(kernel, domain, cutoff)
+        names = [s.name for s, _ in self.sets]
+        if len(set(names)) != len(names):
+            raise ValueError(f"two particle sets share a name: {names}")
+        self.pair_passes = sum(p.visits_neighbours for _, p, _ in self.passes)
+
+    def names(self, owner, fields: dict, neighbour_list, period, body_force, dt: float,
+              owner_fields: dict, override: dict) -> dict:
+        """What a pass of ``owner`` may take by name (``declare.STEP_NAMES``: the particle
+        ``fields`` and the list's arrays, on the host or the device; then the owner's
+        constants and fields, then ``override``)."""
+        k, m, nl = self.kernel, self.model, neighbour_list
+        names = dict(fields)
+        names.update({"active": nl.active, "start": nl.start, "neighbours": nl.neighbours,
+                      "period": period, "re": k.re, "n0": k.n0, "lam": k.lam, "d0": k.d0,
+                      "density": m.density, "sound_speed": m.sound_speed,
+                      "restitution": m.restitution, "wall_rule": m.wall_rule,
+                      "limit2": (m.collision_distance * k.d0) ** 2, "form": self.form,
+                      "along_wall_normals": m.along_wall_normals, "body_force": body_force,
+                      "dt": dt})
+        if owner is not None:
+            names.update(self.constants[owner])
+            names.update(owner_fields[owner])
+        names.update(override)
+        return names
+
+    def finish(self, results: dict, time: float, dt: float, max_id) -> list:
+        """Give the law and each boundary what their passes reduced; returns the boundaries'
+        changes."""
+        rheology, *boundaries = self.owners
+        rheology.after_step(results.get(rheology, {}))
+        return [b.after_step(results.get(b, {}), time, dt, max_id) for b in boundaries]
