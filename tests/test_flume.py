@@ -2,7 +2,6 @@
 
 import json
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,15 +19,21 @@ WIDTH = 0.07
 
 
 def drive_conveyor(inflow: Inflow, end: float, dt: float) -> list[tuple[float, float]]:
-    """Move the inlet conveyor alone (no solver) and record (t, released volume)."""
-    stepper = SimpleNamespace(state=inflow.initial_particles(0), time=0.0, last_dt=dt)
-    record = []
-    while stepper.time < end - 1e-12:
-        inlet = stepper.state.kind == Kind.INLET
-        stepper.state.position[inlet, 0] += dt * inflow.velocity
-        stepper.time += dt
-        inflow.apply(stepper)
-        record.append((stepper.time, inflow.released_volume()))
+    """Move the inlet conveyor alone (no solver, its release pass and ``after_step`` as a
+    stepper runs them) and record (t, released volume)."""
+    from debrismps.boundaries.inflow import RELEASE
+    from debrismps.solver.drivers import run_pass
+    state, time, record = inflow.initial_particles(0), 0.0, []
+    while time < end - 1e-12:
+        inlet = state.kind == Kind.INLET
+        state.position[inlet, 0] += dt * inflow.velocity
+        time += dt
+        names = {"position": state.position, "kind": state.kind, "x_in": inflow.x_in}
+        change = inflow.after_step({"release": run_pass(RELEASE, names)}, time, dt,
+                                   lambda: state.id.max())
+        if change.added is not None:
+            state = state.extended(change.added)
+        record.append((time, inflow.released_volume()))
     return record
 
 

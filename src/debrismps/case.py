@@ -15,20 +15,16 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError,
-                      model_validator)
+from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, model_validator
+
+from .rheology import LAWS
+from .sections import Positive, Section
 
 
 class CaseError(Exception):
     """A case file or command line that cannot be run, with a message for the user."""
 
 
-class Section(BaseModel):
-    # NaN and infinity are refused everywhere: no physical input of a case is either.
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-
-Positive = Annotated[float, Field(gt=0)]
 WallKind = Literal["noslip", "slip"]
 
 
@@ -171,50 +167,15 @@ class Fluid(Section):
     density: Positive = 1000.0  # kg/m^3
 
 
-class NewtonianLaw(Section):
-    law: Literal["newtonian"] = "newtonian"
-    kinematic_viscosity: float = Field(1e-6, ge=0)  # m^2/s
-
-
-class TsubakiLaw(Section):
-    """The Tsubaki et al. (1982) stony-debris-flow law (METHOD §4); names as in the paper."""
-
-    law: Literal["tsubaki"]
-    beta: Positive = 1.15
-    k_M: Positive = 7.5
-    sigma: Positive = 2650.0  # grain density, kg/m^3
-    d_m: float | None = Field(None, gt=0)  # mean grain diameter, m; default d0
-    C: float = Field(0.4, gt=0, lt=1)  # solids concentration
-    C_star: float = Field(0.55, gt=0, lt=1)  # packing concentration
-    mu: Positive = 0.75  # friction coefficient
-    A: Literal["coulomb", "collision-angle", "shear-only", "custom"] = "coulomb"
-    A_custom: tuple[float, float, float] | None = None  # (A_xz, A_xx, A_zz) for A = "custom"
-    density: Literal["mixture", "water"] = "mixture"  # bulk density for div(tau) and pressure
-    background_viscosity: float = Field(1e-6, ge=0)  # m^2/s
-    stress_pair: Literal["difference", "sum"] = "difference"  # tau_j - tau_i or tau_i + tau_j
-    shear: Literal["viscosity", "tensor"] = "viscosity"  # how the shear stress is discretised
-    gamma_dot_max: float | None = Field(None, gt=0)  # cap on |du/dz|, 1/s; off by default
-
-    @model_validator(mode="after")
-    def _consistent(self):
-        if self.C >= self.C_star:
-            raise ValueError(f"C = {self.C} must be below C_star = {self.C_star} "
-                             f"(f(C) diverges at C = C_star)")
-        if self.A == "custom" and self.A_custom is None:
-            raise ValueError('A = "custom" needs A_custom = [A_xz, A_xx, A_zz]')
-        if self.A != "custom" and self.A_custom is not None:
-            raise ValueError(f'A_custom is only read with A = "custom" (A = "{self.A}")')
-        return self
-
-
 def _law_of(value: Any) -> str:
     if isinstance(value, dict):
         return value.get("law", "newtonian")
     return getattr(value, "law", "newtonian")
 
 
-Rheology = Annotated[Union[Annotated[NewtonianLaw, Tag("newtonian")],
-                           Annotated[TsubakiLaw, Tag("tsubaki")]], Discriminator(_law_of)]
+# The [rheology] section: the settings of whichever registered law it names.
+Rheology = Annotated[Union[tuple(Annotated[law.settings, Tag(name)]
+                                 for name, law in LAWS.items())], Discriminator(_law_of)]
 
 
 class Gravity(Section):
@@ -267,7 +228,7 @@ class Case(Section):
     geometry: Geometry
     particles: Particles
     fluid: Fluid = Fluid()
-    rheology: Rheology = NewtonianLaw()
+    rheology: Rheology = LAWS["newtonian"].settings()
     gravity: Gravity = Gravity()
     numerics: Numerics = Numerics()
     time: Time
@@ -276,11 +237,9 @@ class Case(Section):
     measurements: Measurements = Measurements()
 
     def bulk_density(self) -> float:
-        """The density of the flowing material: water, or the grain-water mixture."""
-        law = self.rheology
-        if law.law == "tsubaki" and law.density == "mixture":
-            return law.sigma * law.C + self.fluid.density * (1.0 - law.C)
-        return self.fluid.density
+        """The density of the flowing material (the law's: the fluid's, or a grain-water
+        mixture's)."""
+        return self.rheology.bulk_density(self.fluid.density)
 
     def inflow_hydrograph(self):
         """The inflow discharge as a function of time (``boundaries.Hydrograph``)."""

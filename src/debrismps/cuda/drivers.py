@@ -4,8 +4,8 @@ A kernel calls the very per-particle rule the CPU driver calls (``device.shared`
 CPU driver loops over a set's indices, a thread tests its particle's flag in the set (found
 by the set's kernel at every build of the list); a particle outside the set copies the
 input rows of the pass's ``keep`` pairs, where the CPU copies whole arrays before the pass.
-Each reduced value is reduced over the block and added (or its largest taken) atomically
-into a slot of the step's ``summary``, which the host reads once per step.
+Each reduced value goes into a slot of the step's ``summary`` (``kernels.accumulate``),
+which the host reads once per step.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from .device import THREADS, blocks
 
 _HEADER = ["from numba import cuda, float64",
            "from debrismps.cuda.device import THREADS, shared",
-           "from debrismps.cuda.kernels import block_reduce"]
+           "from debrismps.cuda.kernels import accumulate"]
 
 
 def _kept_only(args: tuple, keep: tuple) -> tuple:
@@ -61,11 +61,8 @@ def pass_kernel(rule, over_all: bool, args: tuple, reduce: tuple, keep: tuple):
             lines.append("            pass")
     if reduce:
         lines.append("    buffer = cuda.shared.array(THREADS, float64)")
-    for k, op in enumerate(reduce):
-        atomic = "add" if op == "sum" else "max"
-        lines += [f"    v{k} = block_reduce(buffer, r{k}, {op == 'sum'})",
-                  "    if cuda.threadIdx.x == 0:",
-                  f"        cuda.atomic.{atomic}(summary, s{k}, v{k})"]
+    lines += [f"    accumulate(buffer, summary, s{k}, r{k}, {op == 'sum'})"
+              for k, op in enumerate(reduce)]
     return load("\n".join(lines) + "\n", "cuda_pass").drive
 
 

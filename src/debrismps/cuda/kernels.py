@@ -14,7 +14,7 @@ from numba import cuda, float64
 from ..kinds import REMOVED
 from ..neighbours import displacement_at
 from ..solver.passes import fluid_speed2_at
-from .device import THREADS, shared
+from .device import SIMULATED, THREADS, shared
 
 # Slots of the per-step summary; the declared passes' reductions follow from PASS_SLOTS on.
 MAX_SPEED2 = 0  # largest |u|^2 of a fluid particle (inf if one is not finite)
@@ -46,6 +46,26 @@ def block_reduce(buffer, value, add):
     return buffer[0]
 
 
+@cuda.jit(device=True)
+def accumulate(buffer, summary, slot, value, add):
+    """summary[slot] += the sum of ``value`` over all threads (``add``), or the largest of
+    the two: on a device by the block's tree (``block_reduce``) and one atomic operation per
+    block; on the simulator, whose barriers cost far more than its atomics, by one atomic
+    operation per thread. Every thread of the block must call it."""
+    if SIMULATED:
+        if add:
+            cuda.atomic.add(summary, slot, value)
+        else:
+            cuda.atomic.max(summary, slot, value)
+        return
+    total = block_reduce(buffer, value, add)
+    if cuda.threadIdx.x == 0:
+        if add:
+            cuda.atomic.add(summary, slot, total)
+        else:
+            cuda.atomic.max(summary, slot, total)
+
+
 @cuda.jit
 def clear_summary(summary):
     if cuda.grid(1) == 0:
@@ -65,16 +85,9 @@ def measure(position, reference, velocity, kind, period, summary):
         speed2 = _fluid_speed2_at(velocity, kind, i)
         if kind[i] != REMOVED:
             d0, d1, d2 = _displacement_at(position, reference, period, i)
-    top_speed = block_reduce(buffer, speed2, False)
-    speed_sum = block_reduce(buffer, speed2, True)
-    top_moved = block_reduce(buffer, d0 * d0 + d1 * d1 + d2 * d2, False)
-    if cuda.threadIdx.x == 0:
-        cuda.atomic.max(summary, MAX_SPEED2, top_speed)
-        cuda.atomic.add(summary, SPEED2_SUM, speed_sum)
-        cuda.atomic.max(summary, MAX_MOVED2, top_moved)
+    accumulate(buffer, summary, MAX_SPEED2, speed2, False)
+    accumulate(buffer, summary, SPEED2_SUM, speed2, True)
+    accumulate(buffer, summary, MAX_MOVED2, d0 * d0 + d1 * d1 + d2 * d2, False)
     for axis, d in enumerate((d0, d1, d2)):  # the box of displacements, for the skin rule
-        low = block_reduce(buffer, -d, False)
-        high = block_reduce(buffer, d, False)
-        if cuda.threadIdx.x == 0:
-            cuda.atomic.max(summary, MOVED_LOW + axis, low)
-            cuda.atomic.max(summary, MOVED_HIGH + axis, high)
+        accumulate(buffer, summary, MOVED_LOW + axis, -d, False)
+        accumulate(buffer, summary, MOVED_HIGH + axis, d, False)

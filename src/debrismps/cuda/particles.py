@@ -110,7 +110,7 @@ class DeviceParticles:
         n = self.size
         self.position_work = cuda.device_array((n, 3))
         self.velocity_work = cuda.device_array((n, 3))
-        self.acceleration = cuda.device_array((n, 3))
+        self.acceleration = cuda.to_device(np.zeros((n, 3)))  # predict leaves it zero
         self._key = cuda.device_array(n, np.int64)
 
     def extend(self, added: ParticleState) -> None:

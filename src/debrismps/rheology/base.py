@@ -33,6 +33,7 @@ class Neighbourhood:
 
 class Rheology(PlugIn, ABC):
     name: str = "rheology"
+    settings: type  # its [rheology] section (a ``sections.Section`` with a ``law`` literal)
 
     @classmethod
     @abstractmethod

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from numba import njit
+from pydantic import Field
 
 from ..operators.kernel import DIMENSIONS
 from ..operators.laplacian import viscous_acceleration_at
+from ..sections import Section
 from ..solver.declare import ParticlePass
 from .base import Rheology
 
@@ -21,6 +25,16 @@ def newtonian_acceleration_at(position, velocity, kind, normal, start, neighbour
     acceleration[i, 2] += az
 
 
+class NewtonianLaw(Section):
+    """``[rheology]`` of a Newtonian fluid (the default)."""
+
+    law: Literal["newtonian"] = "newtonian"
+    kinematic_viscosity: float = Field(1e-6, ge=0)  # m^2/s
+
+    def bulk_density(self, fluid_density: float) -> float:
+        return fluid_density
+
+
 VISCOUS = ParticlePass(
     "viscous", newtonian_acceleration_at, "fluid",
     ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "period",
@@ -29,6 +43,7 @@ VISCOUS = ParticlePass(
 
 class Newtonian(Rheology):
     name = "newtonian"
+    settings = NewtonianLaw
 
     def __init__(self, kinematic_viscosity: float):
         self.kinematic_viscosity = float(kinematic_viscosity)

@@ -24,8 +24,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 from numba import njit
+from pydantic import Field, model_validator
 
 from ..kinds import FLUID, WALL_NOSLIP
 from ..operators.divergence import DIVERGENCE_FORMS
@@ -33,7 +35,8 @@ from ..operators.kernel import DIMENSIONS
 from ..operators.pair import gradient_pair
 from ..operators.shear_rate import shear_rate_at
 from ..operators.wall_rules import mirrored_velocity, slip_neighbours_from
-from ..solver.declare import Field, ParticlePass, ParticleSet
+from ..sections import Positive, Section
+from ..solver.declare import ParticleField, ParticlePass, ParticleSet
 from .base import Rheology
 
 PRESETS = ("coulomb", "collision-angle", "shear-only", "custom")
@@ -233,6 +236,43 @@ STRESS = ParticlePass("stress", add_tsubaki_acceleration_at, "fluid",
                                     "laplacian_scale", "acceleration"))
 
 
+class TsubakiLaw(Section):
+    """The Tsubaki et al. (1982) stony-debris-flow law (METHOD §4); names as in the paper."""
+
+    law: Literal["tsubaki"]
+    beta: Positive = 1.15
+    k_M: Positive = 7.5
+    sigma: Positive = 2650.0  # grain density, kg/m^3
+    d_m: float | None = Field(None, gt=0)  # mean grain diameter, m; default d0
+    C: float = Field(0.4, gt=0, lt=1)  # solids concentration
+    C_star: float = Field(0.55, gt=0, lt=1)  # packing concentration
+    mu: Positive = 0.75  # friction coefficient
+    A: Literal["coulomb", "collision-angle", "shear-only", "custom"] = "coulomb"
+    A_custom: tuple[float, float, float] | None = None  # (A_xz, A_xx, A_zz) for A = "custom"
+    density: Literal["mixture", "water"] = "mixture"  # bulk density for div(tau) and pressure
+    background_viscosity: float = Field(1e-6, ge=0)  # m^2/s
+    stress_pair: Literal["difference", "sum"] = "difference"  # tau_j - tau_i or tau_i + tau_j
+    shear: Literal["viscosity", "tensor"] = "viscosity"  # how the shear stress is discretised
+    gamma_dot_max: float | None = Field(None, gt=0)  # cap on |du/dz|, 1/s; off by default
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.C >= self.C_star:
+            raise ValueError(f"C = {self.C} must be below C_star = {self.C_star} "
+                             f"(f(C) diverges at C = C_star)")
+        if self.A == "custom" and self.A_custom is None:
+            raise ValueError('A = "custom" needs A_custom = [A_xz, A_xx, A_zz]')
+        if self.A != "custom" and self.A_custom is not None:
+            raise ValueError(f'A_custom is only read with A = "custom" (A = "{self.A}")')
+        return self
+
+    def bulk_density(self, fluid_density: float) -> float:
+        """The density of the flowing material: the fluid's, or the grain-water mixture's."""
+        if self.density == "mixture":
+            return self.sigma * self.C + fluid_density * (1.0 - self.C)
+        return fluid_density
+
+
 @dataclass(frozen=True)
 class TsubakiParameters:
     k0: float  # Pa s^2
@@ -248,9 +288,10 @@ class TsubakiParameters:
 
 class Tsubaki(Rheology):
     name = "tsubaki"
+    settings = TsubakiLaw
     passes = (SHEAR_RATE, STRESS)
     sets = (STRESSED,)
-    fields = (Field("rate"),)
+    fields = (ParticleField("rate"),)
 
     def __init__(self, parameters: TsubakiParameters):
         if parameters.shear not in SHEAR_FORMS:

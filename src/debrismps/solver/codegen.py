@@ -6,17 +6,25 @@ to a file named by a hash of its source, in a cache folder (beside numba's cache
 ``NUMBA_CACHE_DIR`` is set), and imported from there: the next process finds the same file
 and numba's cache of it. The file's text only ever depends on its name, so parallel
 processes may write it at once.
+
+numba's cache of a driver checks only the driver's own file, not the files of the rules it
+inlines. The source therefore carries a fingerprint of the package's code and of the rule's
+module: a change to either gives a new file, compiled afresh.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
+import inspect
 import os
 import sys
 import tempfile
 from pathlib import Path
 from types import ModuleType
+
+PACKAGE = Path(__file__).resolve().parent.parent
 
 
 def generated_dir() -> Path:
@@ -25,15 +33,26 @@ def generated_dir() -> Path:
     return Path(base) / "debrismps_generated"
 
 
+@functools.cache
+def _fingerprint(path: str) -> str:
+    """A hash of the package's code and of the file ``path``."""
+    digest = hashlib.sha256()
+    for file in sorted(PACKAGE.rglob("*.py")) + [Path(path)]:
+        digest.update(file.read_bytes())
+    return digest.hexdigest()[:20]
+
+
 def rule_import(rule, alias: str) -> str:
     """``from module import name as alias`` for an ``@njit`` function defined at the top of
-    a module (so that a generated module can import it)."""
+    a module (so that a generated module can import it), after the fingerprint of the code
+    it may inline."""
     function = getattr(rule, "py_func", rule)
     module, name = function.__module__, function.__qualname__
     if "." in name or module == "__main__":
         raise ValueError(f"the rule {name!r} of {module!r} must be defined at the top level "
                          f"of an importable module")
-    return f"from {module} import {name} as {alias}"
+    return (f"# code: {_fingerprint(inspect.getsourcefile(function))}\n"
+            f"from {module} import {name} as {alias}")
 
 
 def load(source: str, stem: str) -> ModuleType:

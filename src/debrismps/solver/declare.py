@@ -46,7 +46,7 @@ class ParticleSet:
 
 
 @dataclass(frozen=True)
-class Field:
+class ParticleField:
     """A per-particle array a plug-in keeps: zero at every build of the neighbour list (the
     particles may have been reordered), then written by its passes."""
 
@@ -88,7 +88,7 @@ class PlugIn:
 
     passes: tuple[ParticlePass, ...] = ()
     sets: tuple[ParticleSet, ...] = ()
-    fields: tuple[Field, ...] = ()
+    fields: tuple[ParticleField, ...] = ()
 
     def constants(self, kernel, domain, cutoff: float) -> dict:
         return {}

@@ -21,7 +21,8 @@ from ..physics.equation_of_state import pressure_from_number_density
 def predict_at(position, velocity, kind, acceleration, body_force, dt, position_out,
                velocity_out, i):
     """Steps 2-3 for particle i: u* = u + dt (a + g), x* = x + dt u* if it is fluid; an inlet
-    particle moves at its prescribed velocity; a wall particle stays."""
+    particle moves at its prescribed velocity; a wall particle stays. The acceleration is
+    used up: it is left zero for the next step's law to add into."""
     if kind[i] == FLUID:
         for a in range(3):
             u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])
@@ -35,6 +36,8 @@ def predict_at(position, velocity, kind, acceleration, body_force, dt, position_
         for a in range(3):
             velocity_out[i, a] = velocity[i, a]
             position_out[i, a] = position[i, a]
+    for a in range(3):
+        acceleration[i, a] = 0.0
 
 
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster

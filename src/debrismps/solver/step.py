@@ -1,8 +1,8 @@
 """The explicit MPS step (METHOD §2), declared once as an ordered list of passes.
 
-    clear a -> the law's passes (a += (1/rho) div tau) -> predict x*, u* -> collisions,
-    number density and pressure at x* -> pressure-gradient correction -> the open
-    boundaries' passes (release, retire)
+    the law's passes (a += (1/rho) div tau) -> predict x*, u* (and a = 0 again) ->
+    collisions, number density and pressure at x* -> pressure-gradient correction -> the
+    open boundaries' passes (release, retire)
 
 Each backend runs this list with the drivers its factory makes from it (``solver.drivers``,
 ``cuda.drivers``): a law or a boundary adds its passes by declaring them, nothing else.
@@ -32,16 +32,9 @@ def is_listed_at(active, i):
     return active[i]
 
 
-@njit(inline="always", cache=True)
-def clear_row_at(array, i):
-    for a in range(3):
-        array[i, a] = 0.0
-
-
 FLUID_SET = ParticleSet("fluid", is_fluid_at, ("kind",))
 LISTED_SET = ParticleSet("listed", is_listed_at, ("active",))
 
-CLEAR_ACCELERATION = ParticlePass("clear_acceleration", clear_row_at, "all", ("acceleration",))
 PREDICT = ParticlePass(
     "predict", predict_at, "all",
     ("position", "velocity", "kind", "acceleration", "body_force", "dt", "position_work",
@@ -64,8 +57,7 @@ CORRECT = ParticlePass(
 def step_passes(law, boundaries) -> tuple:
     """The step: (phase, pass, owner) in order; the owner (the law, a boundary or None for
     the step's own) supplies the pass's constants and fields."""
-    return ((("viscosity", CLEAR_ACCELERATION, None),)
-            + tuple(("viscosity", p, law) for p in law.passes)
+    return (tuple(("viscosity", p, law) for p in law.passes)
             + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None),
                ("pressure_gradient", CORRECT, None))
             + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
