@@ -1,5 +1,6 @@
 """The flume: inflow mass balance, walls that hold, a front that advances."""
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -168,13 +169,13 @@ def test_outflow_retires_particles_without_a_rebuild(monkeypatch):
         stepper = make_stepper(case)
         outflow = next(b for b in stepper.boundaries if isinstance(b, Outflow))
         if rebuild_at_outflow:
-            plain = outflow.apply
+            plain = outflow.after_step
 
-            def apply_and_rebuild(stepper):
-                before = outflow.removed
-                return plain(stepper) or outflow.removed > before
+            def retire_and_rebuild(*args):
+                change = plain(*args)
+                return dataclasses.replace(change, rebuild=change.kinds_changed)
 
-            monkeypatch.setattr(outflow, "apply", apply_and_rebuild)
+            monkeypatch.setattr(outflow, "after_step", retire_and_rebuild)
         for _ in range(200):
             stepper.step()
         s = stepper.state

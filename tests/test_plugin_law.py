@@ -1,21 +1,24 @@
-"""A law is one file plus one registration line: the law below, defined only here, runs on
-the CPU and under the CUDA simulator (or a GPU) with nothing else added; and the registry
-alone puts a law into the case files."""
+"""A law is one file plus one registration line: the law of ``tests/linear_drag.py``,
+defined outside the package, runs on the CPU and under the CUDA simulator (or a GPU) with
+nothing else added, and once registered a case file can name it."""
 
 import dataclasses
 
+import json
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
-from numba import njit
+from linear_drag import LinearDrag
 
 from debrismps.case import parse_case
 from debrismps.cuda.device import device_status
-from debrismps.kinds import FLUID, Kind
+from debrismps.kinds import Kind
 from debrismps.rheology import LAWS
-from debrismps.rheology.base import Rheology
 from debrismps.solver.assemble import assemble, build_rheology
 from debrismps.solver.backends import BACKENDS
-from debrismps.solver.declare import ParticleField, ParticlePass, ParticleSet
 
 U0 = 0.2  # m/s
 RATE = 50.0  # 1/s
@@ -23,57 +26,16 @@ DT = 1e-4  # s
 STEPS = 6
 
 
-@njit(inline="always", cache=True)
-def is_moving_fluid_at(kind, velocity, i):
-    return kind[i] == FLUID and velocity[i, 0] != 0.0
-
-
-@njit(inline="always", cache=True)
-def linear_drag_at(velocity, drag_rate, acceleration, speed, i):
-    """a_i += -k u_i; keeps |u_x,i| in a field of the law and returns it (for its largest)."""
-    for a in range(3):
-        acceleration[i, a] -= drag_rate * velocity[i, a]
-    speed[i] = abs(velocity[i, 0])
-    return speed[i]
-
-
-class LinearDrag(Rheology):
-    """A linear drag a = -k u on the moving fluid particles: a set, a field, a reduction."""
-
-    name = "linear_drag"
-    passes = (ParticlePass("drag", linear_drag_at, "moving",
-                           ("velocity", "drag_rate", "acceleration", "speed"),
-                           reduce=("max",)),)
-    sets = (ParticleSet("moving", is_moving_fluid_at, ("kind", "velocity")),)
-    fields = (ParticleField("speed"),)
-
-    def __init__(self, rate: float):
-        self.rate = rate
-        self.largest_speed = 0.0
-
-    @classmethod
-    def from_case(cls, case):
-        raise NotImplementedError("built directly by the test")
-
-    def constants(self, kernel, domain, cutoff):
-        return {"drag_rate": self.rate}
-
-    def after_step(self, results):
-        (self.largest_speed,) = results["drag"]
-
-    def max_kinematic_viscosity(self):
-        return 0.0
+CHANNEL = {"geometry": {"type": "channel", "length": 0.006, "width": 0.006, "gap": 0.004},
+           "particles": {"d0": 0.001}, "gravity": {"magnitude": 0.0},
+           "numerics": {"sound_speed": 2.0, "fixed_dt": DT}, "time": {"end_time": 1.0}}
 
 
 def channel(backend: str):
     """Fluid at rest between plates, periodic in x and y, no gravity: set moving at U0
     along x, only the drag changes its velocity (the lattice's pressure gradient along x
     cancels by symmetry, and no pair is within the collision distance)."""
-    return parse_case({
-        "geometry": {"type": "channel", "length": 0.006, "width": 0.006, "gap": 0.004},
-        "particles": {"d0": 0.001}, "gravity": {"magnitude": 0.0},
-        "numerics": {"sound_speed": 2.0, "fixed_dt": DT, "backend": backend},
-        "time": {"end_time": 1.0}})
+    return parse_case({**CHANNEL, "numerics": {**CHANNEL["numerics"], "backend": backend}})
 
 
 def run_drag(backend: str):
@@ -93,7 +55,7 @@ def backends():
 
 
 @pytest.mark.parametrize("backend", backends())
-def test_a_law_defined_here_runs_on_each_backend(backend):
+def test_a_law_from_outside_the_package_runs_on_each_backend(backend):
     # Symplectic Euler on du/dt = -k u: u_N = U0 (1 - k dt)^N exactly, to round-off
     # (1e-12 relative: 6 steps of products of numbers near 1).
     stepper, law = run_drag(backend)
@@ -117,3 +79,39 @@ def test_registry_is_what_case_files_know(name):
     case = parse_case(raw)
     assert isinstance(case.rheology, law.settings)
     assert isinstance(build_rheology(case), law)
+
+
+def test_a_registered_law_is_named_by_case_files():
+    # In a fresh process: the one registration line, then a case file naming the law,
+    # validated (a bad value refused with its key) and run; u_x = U0 (1 - k dt)^N.
+    code = f"""
+import json, sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from debrismps.rheology import LAWS
+from linear_drag import LinearDrag
+LAWS["linear_drag"] = LinearDrag
+from debrismps.case import CaseError, parse_case
+from debrismps.kinds import Kind
+from debrismps.solver.assemble import assemble
+from debrismps.solver.backends import BACKENDS
+raw = {json.dumps(CHANNEL)}
+try:
+    parse_case({{**raw, "rheology": {{"law": "linear_drag", "rate": -1.0}}}})
+except CaseError as error:
+    refused = str(error)
+parts = assemble(parse_case({{**raw, "rheology": {{"law": "linear_drag", "rate": {RATE}}}}}))
+parts.state.velocity[parts.state.kind == Kind.FLUID, 0] = {U0}
+stepper = BACKENDS["cpu"](parts)
+for _ in range({STEPS}):
+    stepper.step()
+print(json.dumps({{"refused": refused, "law": stepper.rheology.name,
+                  "u": stepper.state.velocity[stepper.state.kind == Kind.FLUID, 0].tolist()}}))
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    result = json.loads(done.stdout.splitlines()[-1])
+    assert "rheology.rate" in result["refused"]
+    assert result["law"] == "linear_drag"
+    u = np.array(result["u"])
+    assert len(u) > 0
+    assert np.abs(u / (U0 * (1.0 - RATE * DT) ** STEPS) - 1.0).max() < 1e-12

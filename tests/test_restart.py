@@ -41,21 +41,22 @@ def at_step_400(m):
 
 
 def while_particles_enter(m):
-    # Inside the inflow's update, between adding particles and the rebuild that lists them:
-    # the stop must wait for the end of the step.
+    # Inside the inflow's update, between making new particles and the stepper appending and
+    # listing them: the stop must wait for the end of the step.
+    import itertools
     from debrismps.boundaries.inflow import Inflow
-    original = Inflow.apply
+    original = Inflow.after_step
+    steps = itertools.count(1)  # it runs once per step
 
-    def apply_and_signal(self, stepper):
+    def after_step_and_signal(self, *args):
         import os
         import signal
-        count = stepper.state.position.shape[0]
-        changed = original(self, stepper)
-        if stepper.counters.steps >= 300 and stepper.state.position.shape[0] > count:
+        change = original(self, *args)
+        if next(steps) >= 300 and change.added is not None:
             os.kill(os.getpid(), signal.SIGINT)
-        return changed
+        return change
 
-    m.setattr(Inflow, "apply", apply_and_signal)
+    m.setattr(Inflow, "after_step", after_step_and_signal)
 
 
 @pytest.fixture(scope="module")

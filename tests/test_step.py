@@ -56,12 +56,12 @@ def test_wall_collision_acts_along_the_wall_normal():
     assert np.dot(np.add(u, du), n) == pytest.approx(np.dot(u, n) * (1 - (1 + e) / 2))
 
 
-def lone_particles(positions, velocities=None, dt=1e-3):
+def lone_particles(positions, velocities=None, dt=1e-3,
+                   model=FluidModel(1000.0, 22.0, (0.0, 0.0, -9.81))):
     state = ParticleState.from_arrays(np.array(positions, float),
                                       np.full(len(positions), Kind.FLUID), velocity=velocities)
     domain = Domain((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))
     kernel = KernelConstants.for_lattice(0.01)
-    model = FluidModel(1000.0, 22.0, (0.0, 0.0, -9.81))
     return ExplicitMPS(Parts(state, domain, kernel, Newtonian(1e-6), model,
                              TimeStepLimits(0.01, 22.0, fixed_dt=dt)))
 
@@ -81,13 +81,9 @@ def test_symmetric_forms_conserve_momentum():
     # (p_i + p_j) every pair force is equal and opposite, as are the viscous and collision
     # terms, so the total momentum stays zero while the block expands.
     from conftest import jittered_block
-    from dataclasses import replace
     position = jittered_block((6, 6, 6), d0=0.0095, jitter=0.15)
-    stepper = lone_particles(position, dt=5e-5)
-    stepper.model = replace(stepper.model, body_force=(0.0, 0.0, 0.0))
-    stepper.body_force[:] = 0.0
-    from debrismps.operators.gradient import SUM
-    stepper.form = SUM
+    stepper = lone_particles(position, dt=5e-5,
+                             model=FluidModel(1000.0, 22.0, (0.0, 0.0, 0.0), "sum"))
     for _ in range(20):
         stepper.step()
     u = stepper.state.velocity
