@@ -4,7 +4,8 @@ A pass over "all" loops ``i`` over every particle; a pass over a set loops over 
 indices. Each reduced value is kept per iteration and summed (or its largest taken) after
 the loop, so the result does not depend on how the iterations are shared among threads.
 A driver is compiled with the rule's own ``fastmath`` setting (an inlined rule is compiled
-as part of its driver).
+as part of its driver). A set's driver is a plain loop: it runs at a rebuild, not every step,
+and a parallel loop would cost more to compile than it saves.
 """
 
 from __future__ import annotations
@@ -55,14 +56,14 @@ def set_driver(rule, args: tuple):
     arguments = ", ".join(args)
     source = "\n".join([
         "import numpy as np",
-        "from numba import njit, prange",
+        "from numba import njit",
         rule_import(rule, "rule"),
         "",
         "",
-        "@njit(parallel=True, cache=True)",
+        "@njit(cache=True)",
         f"def drive(n, {arguments}):",
         "    flags = np.zeros(n, dtype=np.bool_)",
-        "    for i in prange(n):",
+        "    for i in range(n):",
         f"        flags[i] = rule({arguments}, i)",
         "    return np.flatnonzero(flags)",
     ]) + "\n"
