@@ -87,3 +87,17 @@ def test_the_cpu_path_does_not_load_the_cuda_backend():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_the_steppers_know_no_law_or_boundary():
+    """Both steppers run the declared step: they import no law and no boundary, and test no
+    type (a new law or boundary needs no change to either)."""
+    graph = import_graph()
+    for stepper in ("debrismps.solver.stepper", "debrismps.cuda.stepper"):
+        imported = graph[stepper]
+        assert not any(m.startswith(("debrismps.rheology", "debrismps.boundaries"))
+                       for m in imported), (stepper, imported)
+        path = _modules()[stepper][0]
+        calls = [node.func.id for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+                 if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)]
+        assert "isinstance" not in calls, stepper

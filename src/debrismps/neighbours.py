@@ -23,6 +23,20 @@ from .kinds import REMOVED, WALL_SLIP
 from .operators.pair import rint, wrap
 
 
+@dataclass(frozen=True)
+class Neighbourhood:
+    """A neighbour list on the host with the kernel constants and the fluid particles: what
+    the measurements (``analysis``) take from either stepper."""
+
+    start: np.ndarray
+    neighbours: np.ndarray
+    re: float
+    n0: float
+    lam: float
+    period: np.ndarray
+    fluid: np.ndarray  # indices of the fluid particles
+
+
 @dataclass
 class CellGrid:
     lower: np.ndarray

@@ -16,9 +16,8 @@ import numpy as np
 from numba import cuda
 
 from ..kinds import Kind
-from ..neighbours import skin_may_close, spread_of_displacements
+from ..neighbours import Neighbourhood, skin_may_close, spread_of_displacements
 from ..operators.gradient import GRADIENT_FORMS
-from ..rheology.base import Neighbourhood
 from ..solver.parts import Parts
 from ..solver.step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
 from ..solver.stepper import StepCounters, restore_stepper_section, stepper_section

@@ -1,7 +1,7 @@
 """Constitutive laws, one file each, behind the interface in ``base``; ``LAWS`` registers
 each by the name a case file gives (``[rheology] law = ...``)."""
 
-from .base import Neighbourhood, Rheology
+from .base import Rheology
 from .newtonian import Newtonian
 from .tsubaki import Tsubaki, TsubakiParameters
 
@@ -10,4 +10,4 @@ LAWS: dict[str, type[Rheology]] = {
     "tsubaki": Tsubaki,
 }
 
-__all__ = ["LAWS", "Neighbourhood", "Rheology", "Newtonian", "Tsubaki", "TsubakiParameters"]
+__all__ = ["LAWS", "Rheology", "Newtonian", "Tsubaki", "TsubakiParameters"]

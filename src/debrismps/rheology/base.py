@@ -11,24 +11,7 @@ laws by the name a case file gives.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
-
-import numpy as np
-
 from ..solver.declare import PlugIn
-
-
-@dataclass(frozen=True)
-class Neighbourhood:
-    """The neighbour list and the kernel constants, for measurements on the host."""
-
-    start: np.ndarray
-    neighbours: np.ndarray
-    re: float
-    n0: float
-    lam: float
-    period: np.ndarray
-    fluid: np.ndarray  # indices of the fluid particles
 
 
 class Rheology(PlugIn, ABC):

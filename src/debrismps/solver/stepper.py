@@ -15,9 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..kinds import Kind
-from ..neighbours import NeighbourList
+from ..neighbours import Neighbourhood, NeighbourList
 from ..operators.gradient import GRADIENT_FORMS
-from ..rheology.base import Neighbourhood
 from ..state import ParticleState
 from .drivers import find_set, run_pass
 from .parts import Parts
