@@ -69,6 +69,16 @@ def test_a_law_from_outside_the_package_runs_on_each_backend(backend):
     assert stepper.passes_per_step == 2  # its pass visits no neighbours
 
 
+def test_a_pass_that_asks_for_an_unknown_name_is_refused_when_the_stepper_is_made():
+    class Misspelt(LinearDrag):
+        passes = (dataclasses.replace(LinearDrag.passes[0],
+                                      args=("velocity", "drag_rat", "acceleration", "speed")),)
+
+    parts = dataclasses.replace(assemble(channel("cpu")), rheology=Misspelt(RATE))
+    with pytest.raises(ValueError, match="drag_rat"):
+        BACKENDS["cpu"](parts)
+
+
 @pytest.mark.parametrize("name", list(LAWS))
 def test_registry_is_what_case_files_know(name):
     # A registered law's settings are the [rheology] section of its name, and

@@ -17,7 +17,6 @@ from numba import cuda
 
 from ..kinds import Kind
 from ..neighbours import Neighbourhood, skin_may_close, spread_of_displacements
-from ..operators.gradient import GRADIENT_FORMS
 from ..solver.parts import Parts
 from ..solver.step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
 from ..solver.stepper import StepCounters, restore_stepper_section, stepper_section
@@ -68,9 +67,8 @@ class CudaExplicitMPS:
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
         self.last_dt = 0.0
         self._dt = 0.0
-        self.form = GRADIENT_FORMS[model.pressure_gradient]
         self.neighbour_list = DeviceNeighbourList(domain, kernel.re, parts.skin * kernel.d0)
-        self.plan = StepPlan(self.rheology, self.boundaries, kernel, domain, model, self.form,
+        self.plan = StepPlan(self.rheology, self.boundaries, kernel, domain, model,
                              self.neighbour_list.cutoff)
         # Each reduced value of each pass has a slot of the summary.
         self._slots, first = [], kernels.PASS_SLOTS

@@ -14,8 +14,9 @@ from __future__ import annotations
 from numba import njit
 
 from ..kinds import FLUID
+from ..operators.gradient import GRADIENT_FORMS
 from ..physics.pressure_gradient import correct_at
-from .declare import ParticlePass, ParticleSet
+from .declare import STEP_NAMES, ParticlePass, ParticleSet
 from .passes import collide_and_compress_at, predict_at
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
@@ -70,39 +71,60 @@ def particle_sets(law, boundaries) -> tuple:
 
 
 class StepPlan:
-    """The declared step of one stepper: its passes and sets, each with its owner's
-    constants (the law, a boundary, or none for the step's own), and how many passes visit
-    the neighbour list. Either backend runs it."""
+    """The declared step of one stepper: its passes and sets, each with its owner (the law, a
+    boundary, or None for the step's own) and the owner's constants, and how many passes
+    visit the neighbour list. Either backend runs it.
 
-    def __init__(self, rheology, boundaries, kernel, domain, model, form: int, cutoff: float):
-        self.kernel = kernel
-        self.model = model
-        self.form = form
+    Every argument a pass or set asks for must be a step name (``declare.STEP_NAMES``), a
+    constant or a field of its owner; a constant may not shadow a step name."""
+
+    def __init__(self, rheology, boundaries, kernel, domain, model, cutoff: float):
         self.passes = step_passes(rheology, boundaries)
         self.sets = particle_sets(rheology, boundaries)
         self.owners = (rheology, *boundaries)
         self.constants = {None: {}}
         for owner in self.owners:
             self.constants[owner] = owner.constants(kernel, domain, cutoff)
+        self._fixed = {"re": kernel.re, "n0": kernel.n0, "lam": kernel.lam, "d0": kernel.d0,
+                       "density": model.density, "sound_speed": model.sound_speed,
+                       "restitution": model.restitution, "wall_rule": model.wall_rule,
+                       "limit2": (model.collision_distance * kernel.d0) ** 2,
+                       "form": GRADIENT_FORMS[model.pressure_gradient],
+                       "along_wall_normals": model.along_wall_normals}
+        self._check()
+        self.pair_passes = sum(p.visits_neighbours for _, p, _ in self.passes)
+
+    def _check(self) -> None:
         names = [s.name for s, _ in self.sets]
         if len(set(names)) != len(names):
             raise ValueError(f"two particle sets share a name: {names}")
-        self.pair_passes = sum(p.visits_neighbours for _, p, _ in self.passes)
+        for item, owner in [(p, o) for _, p, o in self.passes] + list(self.sets):
+            constants = self.constants[owner]
+            shadowing = sorted(set(constants) & set(STEP_NAMES))
+            if shadowing:
+                raise ValueError(f"{type(owner).__name__}'s constants {shadowing} shadow names "
+                                 f"of the step")
+            known = set(STEP_NAMES) | set(constants) | \
+                {f.name for f in (owner.fields if owner is not None else ())}
+            unknown = [a for a in item.args if a not in known]
+            if unknown:
+                raise ValueError(f"{item.name!r} asks for {unknown}: not a name of the step "
+                                 f"(declare.STEP_NAMES) nor a constant or field of its owner")
+        for _, step_pass, _ in self.passes:
+            if step_pass.over != "all" and step_pass.over not in names:
+                raise ValueError(f"pass {step_pass.name!r} runs over an undeclared set "
+                                 f"{step_pass.over!r}")
 
     def names(self, owner, fields: dict, neighbour_list, period, body_force, dt: float,
               owner_fields: dict, override: dict) -> dict:
-        """What a pass of ``owner`` may take by name (``declare.STEP_NAMES``: the particle
-        ``fields`` and the list's arrays, on the host or the device; then the owner's
-        constants and fields, then ``override``)."""
-        k, m, nl = self.kernel, self.model, neighbour_list
+        """What a pass of ``owner`` may take by name: the particle ``fields`` and the list's
+        arrays (on the host or the device), the fixed constants, then the owner's constants
+        and fields, then ``override``."""
+        nl = neighbour_list
         names = dict(fields)
-        names.update({"active": nl.active, "start": nl.start, "neighbours": nl.neighbours,
-                      "period": period, "re": k.re, "n0": k.n0, "lam": k.lam, "d0": k.d0,
-                      "density": m.density, "sound_speed": m.sound_speed,
-                      "restitution": m.restitution, "wall_rule": m.wall_rule,
-                      "limit2": (m.collision_distance * k.d0) ** 2, "form": self.form,
-                      "along_wall_normals": m.along_wall_normals, "body_force": body_force,
-                      "dt": dt})
+        names.update(self._fixed)
+        names.update(active=nl.active, start=nl.start, neighbours=nl.neighbours, period=period,
+                     body_force=body_force, dt=dt)
         if owner is not None:
             names.update(self.constants[owner])
             names.update(owner_fields[owner])

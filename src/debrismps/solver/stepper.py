@@ -16,7 +16,6 @@ import numpy as np
 
 from ..kinds import Kind
 from ..neighbours import Neighbourhood, NeighbourList
-from ..operators.gradient import GRADIENT_FORMS
 from ..state import ParticleState
 from .drivers import find_set, run_pass
 from .parts import Parts
@@ -48,10 +47,9 @@ class ExplicitMPS:
                                             parts.skin * self.kernel.d0)
         self.counters = StepCounters()
         self.body_force = np.asarray(self.model.body_force, dtype=np.float64)
-        self.form = GRADIENT_FORMS[self.model.pressure_gradient]
         self.boundaries = list(parts.boundaries)
         self.plan = StepPlan(self.rheology, self.boundaries, self.kernel, self.domain,
-                             self.model, self.form, self.neighbour_list.cutoff)
+                             self.model, self.neighbour_list.cutoff)
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
         self._dt = 0.0
         self._rebuild()
