@@ -30,9 +30,13 @@ STEP_NAMES = (
     "along_wall_normals", "body_force", "dt",
 )
 REDUCTIONS = ("sum", "max")
-# Names the generated drivers use themselves.
-RESERVED = ("i", "t", "n", "a", "targets", "flags", "summary", "rule", "np", "prange", "cuda",
-            "float64")
+# Names the generated drivers use themselves (and r0, s0, x0, ...: ``_reserved``).
+RESERVED = ("i", "t", "n", "a", "targets", "flags", "summary", "buffer", "rule", "np", "njit",
+            "prange", "cuda", "float64", "THREADS", "shared", "accumulate")
+
+
+def _reserved(name: str) -> bool:
+    return name in RESERVED or (name[:1] in "rsx" and name[1:].isdigit())
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,11 @@ class ParticleSet:
     name: str
     rule: Callable
     args: tuple[str, ...]
+
+    def __post_init__(self):
+        clash = [a for a in self.args if _reserved(a)]
+        if clash:
+            raise ValueError(f"set {self.name!r}: argument names {clash} are reserved")
 
 
 @dataclass(frozen=True)
@@ -71,7 +80,7 @@ class ParticlePass:
         bad = [r for r in self.reduce if r not in REDUCTIONS]
         if bad:
             raise ValueError(f"pass {self.name!r}: reductions {bad} are not one of {REDUCTIONS}")
-        clash = [a for a in self.args if a in RESERVED]
+        clash = [a for a in self.args if _reserved(a)]
         if clash:
             raise ValueError(f"pass {self.name!r}: argument names {clash} are reserved")
 
