@@ -18,7 +18,7 @@ from numba import cuda
 from ..kinds import Kind
 from ..neighbours import Neighbourhood, skin_may_close, spread_of_displacements
 from ..solver.parts import Parts
-from ..solver.step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
+from ..solver.step import COLLIDE_AND_COMPRESS, StepPlan
 from ..solver.stepper import StepCounters, restore_stepper_section, stepper_section
 from ..state import ParticleState
 from . import kernels
