@@ -234,14 +234,17 @@ def displacement2_at(position, reference, period, i):
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def displacement_extent(position, reference, period, kind):
-    """(largest |d_i|, lowest d_i per axis, highest d_i per axis) over the displacements d_i
-    since ``reference`` was taken, the box widened to hold 0. Removed particles, parked far
-    from all the others until the next rebuild, do not count."""
+def _chunk_extents(position, reference, period, kind):
+    """Per chunk of particles: the largest |d_i|^2, then -lowest and highest d_i per axis,
+    over the displacements d_i since ``reference`` was taken, each at least 0. Removed
+    particles, parked far from all the others until the next rebuild, do not count."""
     n = position.shape[0]
     chunks = (n + CHUNK - 1) // CHUNK
-    extent = np.zeros((chunks, 7))  # |d|^2, then -lowest and highest per axis
+    # Filled in the loop: an array expression here would compile as a parallel loop of its own.
+    extent = np.empty((chunks, 7))
     for c in prange(chunks):
+        for k in range(7):
+            extent[c, k] = 0.0
         for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
             if kind[i] != REMOVED:
                 d0, d1, d2 = displacement_at(position, reference, period, i)
@@ -252,10 +255,13 @@ def displacement_extent(position, reference, period, kind):
                 extent[c, 4] = max(extent[c, 4], d0)
                 extent[c, 5] = max(extent[c, 5], d1)
                 extent[c, 6] = max(extent[c, 6], d2)
-    top = np.zeros(7)
-    for c in range(chunks):
-        for k in range(7):
-            top[k] = max(top[k], extent[c, k])
+    return extent
+
+
+def displacement_extent(position, reference, period, kind):
+    """(largest |d_i|, lowest d_i per axis, highest d_i per axis) over the displacements d_i
+    since ``reference`` was taken, the box widened to hold 0 (``_chunk_extents``)."""
+    top = _chunk_extents(position, reference, period, kind).max(axis=0, initial=0.0)
     return np.sqrt(top[0]), -top[1:4], top[4:7]
 
 

@@ -1,8 +1,10 @@
 """The CPU factory: a numba ``prange`` driver for each declared pass and particle set.
 
 A pass over "all" loops ``i`` over every particle; a pass over a set loops over the set's
-indices. Each reduced value is kept per iteration and summed (or its largest taken) after
-the loop, so the result does not depend on how the iterations are shared among threads.
+indices. Each reduced value is kept per iteration and summed (or its largest taken) by numpy
+after the driver returns, so the result does not depend on how the iterations are shared
+among threads, and the driver holds one parallel loop: numba compiles every array
+expression of a parallel function (``np.zeros``, ``.sum()``) as a loop of its own.
 A driver is compiled with the rule's own ``fastmath`` setting (an inlined rule is compiled
 as part of its driver). A set's driver is a plain loop: it runs at a rebuild, not every step,
 and a parallel loop would cost more to compile than it saves.
@@ -24,7 +26,8 @@ def _fastmath(rule) -> bool:
 
 @functools.cache
 def pass_driver(rule, over_all: bool, args: tuple, reduce: tuple):
-    """``drive(n or targets, *args)`` -> the reduced values (a tuple)."""
+    """``drive(n or targets, *args)`` -> one array per reduced value, a value per
+    iteration."""
     arguments = ", ".join(args)
     call = f"rule({arguments}, i)" if args else "rule(i)"
     first = "n" if over_all else "targets"
@@ -39,14 +42,13 @@ def pass_driver(rule, over_all: bool, args: tuple, reduce: tuple):
     ]
     if not over_all:
         lines.append("    n = targets.shape[0]")
-    lines += [f"    r{k} = np.zeros(n)" for k in range(len(reduce))]
+    lines += [f"    r{k} = np.empty(n)" for k in range(len(reduce))]
     lines.append("    for t in prange(n):")
     lines.append("        i = t" if over_all else "        i = targets[t]")
     outputs = ", ".join(f"r{k}[t]" for k in range(len(reduce)))
     lines.append(f"        {outputs} = {call}" if reduce else f"        {call}")
-    reduced = [f"r{k}.sum()" if op == "sum" else f"(r{k}.max() if n > 0 else 0.0)"
-               for k, op in enumerate(reduce)]
-    lines.append(f"    return ({', '.join(reduced)},)" if reduce else "    return 0")
+    kept = "".join(f"r{k}, " for k in range(len(reduce)))
+    lines.append(f"    return ({kept})")
     return load("\n".join(lines) + "\n", "cpu_pass").drive
 
 
@@ -84,7 +86,8 @@ def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = 
         for source, target in p.keep:
             np.copyto(names[target], names[source])
         values = drive(targets, *args)
-    return tuple(float(v) for v in values) if p.reduce else ()
+    return tuple(float(v.sum()) if op == "sum" else float(v.max(initial=0.0))
+                 for v, op in zip(values, p.reduce))
 
 
 def find_set(particle_set: ParticleSet, names: dict) -> np.ndarray:
