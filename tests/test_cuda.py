@@ -266,6 +266,7 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
     from debrismps.physics.collision import WALL_RULES
     from debrismps.cuda import drivers
     from debrismps.operators.gradient import MIN_PRESSURE
+    from debrismps.solver.declare import neighbourhood_of
     from debrismps.solver.drivers import run_pass
     from debrismps.solver.step import COLLIDE_AND_COMPRESS, CORRECT
     from test_operators import wall_normals_for
@@ -285,6 +286,7 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
              "restitution": 0.2, "wall_rule": WALL_RULES[rule], "density": 1000.0,
              "sound_speed": 22.0, "form": MIN_PRESSURE, "along_wall_normals": rule == "normal",
              "dt": 1e-4, "active": np.ones(n, dtype=np.bool_)}
+    names["neighbourhood"] = neighbourhood_of(names)
 
     def on_cpu(**changed):
         """Collisions with density and pressure, then the correction, as the step runs them."""
@@ -303,6 +305,7 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
 
     d = {name: cuda.to_device(value) if isinstance(value, np.ndarray) else value
          for name, value in names.items()}
+    d["neighbourhood"] = neighbourhood_of(d)
     d.update(velocity_work=cuda.device_array((n, 3)), number_density=cuda.device_array(n),
              pressure=cuda.device_array(n))
     summary = cuda.to_device(np.zeros(1))

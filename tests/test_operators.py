@@ -9,6 +9,7 @@ from debrismps.operators import (gradient, laplacian_scalar,
                                  number_density, tensor_divergence, velocity_gradient)
 from debrismps.operators.divergence import DIVERGENCE_FORMS
 from debrismps.operators.gradient import GRADIENT_FORMS
+from debrismps.solver.declare import neighbourhood_of
 
 # Same sums in another order: agreement to round-off of the largest term.
 RTOL = 1e-10
@@ -19,10 +20,20 @@ def close(a, b):
     return np.abs(a - b).max() / scale < RTOL
 
 
+def neighbourhood(position, domain, kernel, nl, kind=None, normal=None):
+    """The rules' neighbourhood of ``nl``: all fluid and no wall normals unless given."""
+    n = len(position)
+    return neighbourhood_of({
+        "position": position, "kind": np.full(n, Kind.FLUID, dtype=np.int8) if kind is None
+        else kind, "normal": np.zeros((n, 3)) if normal is None else normal,
+        "start": nl.start, "neighbours": nl.neighbours, "re": kernel.re,
+        "period": domain.period})
+
+
 def test_number_density(disordered):
     position, domain, kernel, nl = disordered
     out = np.empty(len(position))
-    number_density(position, nl.start, nl.neighbours, kernel.re, domain.period, out)
+    number_density(neighbourhood(position, domain, kernel, nl), out)
     assert close(out, oracle.number_density(position, domain.period, kernel.re))
 
 
@@ -44,8 +55,8 @@ def test_gradient_forms(disordered, form, along_wall_normals):
     field = np.sin(40 * position[:, 0]) + position[:, 2] ** 2 * 50
     normal = wall_normals_for(position)
     out = np.empty((len(position), 3))
-    gradient(position, field, normal, nl.start, nl.neighbours, kernel.re, kernel.n0,
-             domain.period, GRADIENT_FORMS[form], along_wall_normals, out)
+    gradient(neighbourhood(position, domain, kernel, nl, normal=normal), field, kernel.n0,
+             GRADIENT_FORMS[form], along_wall_normals, out)
     expected = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form,
                                normal if along_wall_normals else None)
     assert close(out, expected)
@@ -58,8 +69,8 @@ def test_laplacian(disordered):
     position, domain, kernel, nl = disordered
     field = np.cos(30 * position[:, 1]) * position[:, 0]
     out = np.empty(len(position))
-    laplacian_scalar(position, field, nl.start, nl.neighbours, kernel.re, kernel.n0, kernel.lam,
-                     domain.period, out)
+    laplacian_scalar(neighbourhood(position, domain, kernel, nl), field, kernel.n0, kernel.lam,
+                     out)
     assert close(out, oracle.laplacian(position, field, domain.period, kernel.re, kernel.n0,
                                        kernel.lam))
 
@@ -84,8 +95,8 @@ def test_velocity_gradient_with_walls(disordered):
     velocity = rng.normal(size=position.shape)
     velocity[kind == Kind.WALL_NOSLIP] = 0.0
     out = np.empty((len(position), 3, 3))
-    velocity_gradient(position, velocity, kind, normal, nl.start, nl.neighbours, kernel.re,
-                      kernel.n0, domain.period, out)
+    velocity_gradient(neighbourhood(position, domain, kernel, nl, kind, normal), velocity,
+                      kernel.n0, out)
     ref = oracle.velocity_gradient(position, velocity, kind, normal, domain.period, kernel.re, kernel.n0)
     assert close(out, ref)
 
@@ -99,9 +110,8 @@ def test_viscous_acceleration_with_walls(disordered):
     velocity = np.random.default_rng(8).normal(size=position.shape)
     velocity[kind != Kind.FLUID] = 0.0
     out = np.zeros((len(position), 3))
-    run_pass(VISCOUS, {"position": position, "velocity": velocity, "kind": kind,
-                       "normal": normal, "start": nl.start, "neighbours": nl.neighbours,
-                       "re": kernel.re, "period": domain.period, "acceleration": out,
+    run_pass(VISCOUS, {"neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
+                       "velocity": velocity, "acceleration": out,
                        "viscous_scale": 1e-3 * 2.0 * 3 / (kernel.lam * kernel.n0)},
              np.flatnonzero(kind == Kind.FLUID))
     ref = oracle.viscous_acceleration(position, velocity, kind, normal, domain.period, kernel.re,
@@ -116,8 +126,8 @@ def test_tensor_divergence_with_walls(disordered, form):
     normal[kind == Kind.WALL_SLIP] = [0.6, 0.0, 0.8]  # an oblique wall: every term of R tau R
     tensor = np.random.default_rng(9).normal(size=(len(position), 3, 3))
     out = np.empty((len(position), 3))
-    tensor_divergence(position, tensor, kind, normal, nl.start, nl.neighbours, kernel.re,
-                      kernel.n0, domain.period, DIVERGENCE_FORMS[form], out)
+    tensor_divergence(neighbourhood(position, domain, kernel, nl, kind, normal), tensor,
+                      kernel.n0, DIVERGENCE_FORMS[form], out)
     assert close(out, oracle.tensor_divergence(position, tensor, kind, normal, domain.period,
                                                kernel.re, kernel.n0, form))
 

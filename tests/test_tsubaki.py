@@ -64,7 +64,7 @@ def test_stress_for_prescribed_shear(preset, gamma, shear):
 def test_capped_shear_rate_against_oracle(disordered, cap):
     # du_x/dz of a random velocity field next to walls, as the oracle's velocity gradient
     # gives it, limited to +-cap with every use counted; particles not targeted keep 0.
-    from test_operators import kinds_and_normals
+    from test_operators import kinds_and_normals, neighbourhood
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position, nl)
     velocity = np.random.default_rng(12).normal(size=position.shape)
@@ -72,9 +72,8 @@ def test_capped_shear_rate_against_oracle(disordered, cap):
     targets = np.flatnonzero(kind != Kind.WALL_SLIP)
     rate = np.zeros(len(position))
     capped, largest = run_pass(SHEAR_RATE, {
-        "position": position, "velocity": velocity, "kind": kind, "normal": normal,
-        "start": nl.start, "neighbours": nl.neighbours, "re": kernel.re,
-        "period": domain.period, "rate_scale": 3 / kernel.n0, "gamma_dot_max": cap,
+        "neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
+        "velocity": velocity, "rate_scale": 3 / kernel.n0, "gamma_dot_max": cap,
         "rate": rate}, targets)
     exact = oracle.velocity_gradient(position, velocity, kind, normal, domain.period, kernel.re,
                                      kernel.n0)[:, 0, 2]
@@ -90,7 +89,7 @@ def test_capped_shear_rate_against_oracle(disordered, cap):
 @pytest.mark.parametrize("shear", [True, False], ids=["tensor", "viscosity"])
 @pytest.mark.parametrize("sign", [-1.0, 1.0], ids=["difference", "sum"])
 def test_acceleration_against_oracle(disordered, sign, shear):
-    from test_operators import kinds_and_normals
+    from test_operators import kinds_and_normals, neighbourhood
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position, nl)
     normal[kind == Kind.WALL_SLIP] = [0.0, 0.6, 0.8]
@@ -103,9 +102,8 @@ def test_acceleration_against_oracle(disordered, sign, shear):
     velocity[kind != Kind.FLUID] = 0.0
     fluid = np.flatnonzero(kind == Kind.FLUID)
     out = np.zeros((n, 3))
-    run_pass(STRESS, {"position": position, "velocity": velocity, "kind": kind,
-                      "normal": normal, "start": nl.start, "neighbours": nl.neighbours,
-                      "re": kernel.re, "period": domain.period, "rate": rate,
+    run_pass(STRESS, {"neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
+                      "velocity": velocity, "rate": rate,
                       "coefficients": coefficients, "form_sign": sign,
                       "divergence_scale": (1 / 1660.0) * 3 / kernel.n0,
                       "laplacian_scale": 2.0 * 3 / (kernel.lam * kernel.n0),

@@ -76,10 +76,19 @@ def shared(function):
     """``function`` (an ``@njit`` per-particle function) made callable from CUDA kernels."""
     if not SIMULATED:
         return function
-    from numba.cuda.simulator.cudadrv.devicearray import FakeWithinKernelCUDAArray
+    from numba.cuda.simulator.cudadrv.devicearray import (FakeCUDAArray,
+                                                          FakeWithinKernelCUDAArray)
 
     def unwrap(value):
-        return value._item._ary if isinstance(value, FakeWithinKernelCUDAArray) else value
+        # The simulator wraps a kernel's array arguments, but not the arrays in a tuple
+        # argument (the neighbourhood), which stay device arrays.
+        if isinstance(value, FakeWithinKernelCUDAArray):
+            return value._item._ary
+        if isinstance(value, FakeCUDAArray):
+            return value._ary
+        if isinstance(value, tuple):
+            return tuple(unwrap(v) for v in value)
+        return value
 
     @functools.wraps(function.py_func)
     def call(*args):

@@ -18,7 +18,8 @@ DIVERGENCE_FORMS = {"difference": DIFFERENCE, "sum": SUM}
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def divergence_at(position, tensor, kind, normal, start, neighbours, re, n0, period, form, i):
+def divergence_at(neighbourhood, tensor, n0, form, i):
+    position, kind, normal, start, neighbours, re, period = neighbourhood
     sign = -1.0 if form == DIFFERENCE else 1.0
     d0_ = 0.0
     d1_ = 0.0
@@ -42,10 +43,9 @@ def divergence_at(position, tensor, kind, normal, start, neighbours, re, n0, per
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def tensor_divergence(position, tensor, kind, normal, start, neighbours, re, n0, period, form, out):
-    for i in prange(position.shape[0]):
-        d0_, d1_, d2_ = divergence_at(position, tensor, kind, normal, start, neighbours, re,
-                                      n0, period, form, i)
+def tensor_divergence(neighbourhood, tensor, n0, form, out):
+    for i in prange(tensor.shape[0]):
+        d0_, d1_, d2_ = divergence_at(neighbourhood, tensor, n0, form, i)
         out[i, 0] = d0_
         out[i, 1] = d1_
         out[i, 2] = d2_

@@ -32,15 +32,15 @@ GRADIENT_FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum":
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def gradient_at(position, field, normal, start, neighbours, re, n0, period, form,
-                along_wall_normals, i):
-    """Gradient of ``field`` at particle i in the chosen reference form; ``normal`` holds the
-    unit wall normal of each wall particle and 0 for every other particle.
+def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
+    """Gradient of ``field`` at particle i in the chosen reference form; the neighbourhood's
+    ``normal`` holds the unit wall normal of each wall particle and 0 for every other particle.
 
     One neighbour loop for every form: with e_j = r_ij w_ij/|r_ij|^2, the sum
     sum_j (phi_j - phi_ref) e_j is accumulated as sum_j phi_j e_j - phi_ref sum_j e_j, so the
     minimum that ``MIN_PRESSURE`` needs is found in the same loop instead of a pass before.
     """
+    position, _, normal, start, neighbours, re, period = neighbourhood
     re2 = re * re
     projecting = 1.0 if along_wall_normals else 0.0
     lowest = field[i]
@@ -86,12 +86,10 @@ def gradient_at(position, field, normal, start, neighbours, re, n0, period, form
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def gradient(position, field, normal, start, neighbours, re, n0, period, form,
-             along_wall_normals, out):
+def gradient(neighbourhood, field, n0, form, along_wall_normals, out):
     """Gradient of a scalar field at every particle."""
-    for i in prange(position.shape[0]):
-        gx, gy, gz = gradient_at(position, field, normal, start, neighbours, re, n0, period,
-                                 form, along_wall_normals, i)
+    for i in prange(field.shape[0]):
+        gx, gy, gz = gradient_at(neighbourhood, field, n0, form, along_wall_normals, i)
         out[i, 0] = gx
         out[i, 1] = gy
         out[i, 2] = gz

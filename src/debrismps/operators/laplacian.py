@@ -9,8 +9,9 @@ from .wall_rules import mirrored_velocity, slip_neighbours_from
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def laplacian_scalar(position, field, start, neighbours, re, n0, lam, period, out):
+def laplacian_scalar(neighbourhood, field, n0, lam, out):
     """Laplacian of a scalar field at every particle (used for operator checks)."""
+    position, _, _, start, neighbours, re, period = neighbourhood
     scale = 2.0 * DIMENSIONS / (lam * n0)
     for i in prange(position.shape[0]):
         total = 0.0
@@ -22,10 +23,10 @@ def laplacian_scalar(position, field, start, neighbours, re, n0, lam, period, ou
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def velocity_difference_sum(position, velocity, normal, neighbours, first, last, re, period,
-                            mirrored, i):
+def velocity_difference_sum(neighbourhood, velocity, first, last, mirrored, i):
     """sum_j (u_j - u_i) w_ij over ``neighbours[first:last]``; with ``mirrored`` they are
     free-slip wall particles, which show i its mirrored velocity."""
+    position, _, normal, _, neighbours, re, period = neighbourhood
     ax = 0.0
     ay = 0.0
     az = 0.0
@@ -48,16 +49,14 @@ def velocity_difference_sum(position, velocity, normal, neighbours, first, last,
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def viscous_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                            scale, i):
+def viscous_acceleration_at(neighbourhood, velocity, scale, i):
     """scale * sum_j (u_j - u_i) w_ij at particle i, walls entering through their velocity
     rule; with scale = nu 2 Ds/(lambda n0) it is nu <lap u>_i. The list must hold free-slip
     wall neighbours last (``wall_rules.slip_neighbours_from``)."""
+    _, kind, _, start, neighbours, _, _ = neighbourhood
     first = start[i]
     last = start[i + 1]
     split = slip_neighbours_from(kind, neighbours, first, last)
-    ax, ay, az = velocity_difference_sum(position, velocity, normal, neighbours, first, split,
-                                         re, period, False, i)
-    bx, by, bz = velocity_difference_sum(position, velocity, normal, neighbours, split, last,
-                                         re, period, True, i)
+    ax, ay, az = velocity_difference_sum(neighbourhood, velocity, first, split, False, i)
+    bx, by, bz = velocity_difference_sum(neighbourhood, velocity, split, last, True, i)
     return scale * (ax + bx), scale * (ay + by), scale * (az + bz)

@@ -8,7 +8,8 @@ from .pair import pair_vector
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def number_density(position, start, neighbours, re, period, out):
+def number_density(neighbourhood, out):
+    position, _, _, start, neighbours, re, period = neighbourhood
     for i in prange(position.shape[0]):
         total = 0.0
         for k in range(start[i], start[i + 1]):

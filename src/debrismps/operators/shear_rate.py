@@ -12,10 +12,10 @@ from .wall_rules import mirrored_velocity, slip_neighbours_from
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def shear_rate_sum(position, velocity, normal, neighbours, first, last, re, period, mirrored,
-                   i):
+def shear_rate_sum(neighbourhood, velocity, first, last, mirrored, i):
     """sum_j (u_jx - u_ix) z_ij/|r_ij|^2 w_ij over ``neighbours[first:last]``; with
     ``mirrored`` they are free-slip wall particles, which show i its mirrored velocity."""
+    position, _, normal, _, neighbours, re, period = neighbourhood
     total = 0.0
     ux = velocity[i, 0]
     for k in range(first, last):
@@ -27,27 +27,25 @@ def shear_rate_sum(position, velocity, normal, neighbours, first, last, re, peri
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period, scale, i):
+def shear_rate_at(neighbourhood, velocity, scale, i):
     """scale * sum_j (u_jx - u_ix) z_ij/|r_ij|^2 w_ij; with scale = Ds/n0 it is (du_x/dz)_i.
     The list must hold free-slip wall neighbours last (``wall_rules.slip_neighbours_from``).
 
     The caller passes the scale: computed here, next to the sum, fastmath may fold the
     division into it and change the last bit of the result.
     """
+    _, kind, _, start, neighbours, _, _ = neighbourhood
     first = start[i]
     last = start[i + 1]
     split = slip_neighbours_from(kind, neighbours, first, last)
-    return scale * (shear_rate_sum(position, velocity, normal, neighbours, first, split, re,
-                                   period, False, i)
-                    + shear_rate_sum(position, velocity, normal, neighbours, split, last, re,
-                                     period, True, i))
+    return scale * (shear_rate_sum(neighbourhood, velocity, first, split, False, i)
+                    + shear_rate_sum(neighbourhood, velocity, split, last, True, i))
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def shear_rate(position, velocity, kind, normal, start, neighbours, re, n0, period, targets, out):
+def shear_rate(neighbourhood, velocity, n0, targets, out):
     """out[i] = (du_x/dz)_i for the particles ``targets``."""
     scale = DIMENSIONS / n0
     for t in prange(targets.shape[0]):
         i = targets[t]
-        out[i] = shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
-                               scale, i)
+        out[i] = shear_rate_at(neighbourhood, velocity, scale, i)

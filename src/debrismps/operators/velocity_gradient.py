@@ -12,7 +12,8 @@ from .wall_rules import neighbour_velocity
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def velocity_gradient(position, velocity, kind, normal, start, neighbours, re, n0, period, out):
+def velocity_gradient(neighbourhood, velocity, n0, out):
+    position, kind, normal, start, neighbours, re, period = neighbourhood
     scale = DIMENSIONS / n0
     for i in prange(position.shape[0]):
         for a in range(3):

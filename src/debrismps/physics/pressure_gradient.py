@@ -11,11 +11,11 @@ from ..operators.gradient import gradient_at
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def correct_at(position, velocity, pressure, normal, start, neighbours, re, n0, period, form,
-               along_wall_normals, density, dt, position_out, velocity_out, i):
+def correct_at(neighbourhood, velocity, pressure, n0, form, along_wall_normals, density, dt,
+               position_out, velocity_out, i):
     """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
-    gx, gy, gz = gradient_at(position, pressure, normal, start, neighbours, re, n0, period,
-                             form, along_wall_normals, i)
+    position = neighbourhood[0]
+    gx, gy, gz = gradient_at(neighbourhood, pressure, n0, form, along_wall_normals, i)
     ax = -gx / density
     ay = -gy / density
     az = -gz / density

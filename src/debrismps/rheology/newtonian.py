@@ -15,11 +15,9 @@ from .base import Rheology
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def newtonian_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                              viscous_scale, acceleration, i):
+def newtonian_acceleration_at(neighbourhood, velocity, viscous_scale, acceleration, i):
     """a_i += nu <lap u>_i (``viscous_acceleration_at``; viscous_scale = nu 2 Ds/(lambda n0))."""
-    ax, ay, az = viscous_acceleration_at(position, velocity, kind, normal, start, neighbours,
-                                         re, period, viscous_scale, i)
+    ax, ay, az = viscous_acceleration_at(neighbourhood, velocity, viscous_scale, i)
     acceleration[i, 0] += ax
     acceleration[i, 1] += ay
     acceleration[i, 2] += az
@@ -37,8 +35,7 @@ class NewtonianLaw(Section):
 
 VISCOUS = ParticlePass(
     "viscous", newtonian_acceleration_at, "fluid",
-    ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "period",
-     "viscous_scale", "acceleration"))
+    ("neighbourhood", "velocity", "viscous_scale", "acceleration"))
 
 
 class Newtonian(Rheology):

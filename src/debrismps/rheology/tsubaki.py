@@ -113,17 +113,16 @@ def is_stressed_at(kind, start, neighbours, i):
 
 
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
-def capped_shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
-                         rate_scale, gamma_dot_max, rate, i):
+def capped_shear_rate_at(neighbourhood, velocity, rate_scale, gamma_dot_max, rate, i):
     """Write particle i's shear rate du_x/dz, limited to +-gamma_dot_max, into ``rate``;
     returns (1 if the cap was used else 0, |g| if i is fluid else 0)."""
-    g = shear_rate_at(position, velocity, kind, normal, start, neighbours, re, period,
-                      rate_scale, i)
+    g = shear_rate_at(neighbourhood, velocity, rate_scale, i)
     capped = 0
     if abs(g) > gamma_dot_max:
         g = gamma_dot_max if g > 0 else -gamma_dot_max
         capped = 1
     rate[i] = g
+    kind = neighbourhood[1]
     return capped, (abs(g) if kind[i] == FLUID else 0.0)
 
 
@@ -143,11 +142,12 @@ def mirrored_stress_dot(t_xx, t_xz, t_zz, n0, n1, n2, dx, dy, dz):
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def tsubaki_sums(position, velocity, kind, normal, neighbours, first, last, re, period, rate,
-                 coefficients, form_sign, mirrored, i):
+def tsubaki_sums(neighbourhood, velocity, first, last, rate, coefficients, form_sign, mirrored,
+                 i):
     """The stress-divergence and Laplacian sums of ``tsubaki_acceleration_at`` over
     ``neighbours[first:last]``; with ``mirrored`` they are free-slip wall particles, which
     show i its own stress and velocity mirrored (``wall_rules``) and take its viscosity."""
+    position, kind, normal, _, neighbours, re, period = neighbourhood
     s0 = 0.0
     s1 = 0.0
     s2 = 0.0
@@ -188,52 +188,48 @@ def tsubaki_sums(position, velocity, kind, normal, neighbours, first, last, re, 
 
 
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
-def tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                            rate, coefficients, form_sign, divergence_scale, laplacian_scale, i):
+def tsubaki_acceleration_at(neighbourhood, velocity, rate, coefficients, form_sign,
+                            divergence_scale, laplacian_scale, i):
     """divergence_scale div(tau)_i + laplacian_scale div(nu grad u)_i at particle i: the MPS
     tensor divergence with tau_ij = tau_j + form_sign tau_i, and the compact variable-viscosity
     Laplacian (nu_ij: mean of two fluid particles, the fluid particle's own against a wall),
     both in one loop over the neighbours (``tsubaki_sums``) and one over the free-slip wall
     neighbours, which the list holds last. Stress and viscosity follow from each particle's
     shear rate (``stress_components``): one number read per neighbour."""
+    _, kind, _, start, neighbours, _, _ = neighbourhood
     first = start[i]
     last = start[i + 1]
     split = slip_neighbours_from(kind, neighbours, first, last)
-    a0, a1, a2, b0, b1, b2 = tsubaki_sums(position, velocity, kind, normal, neighbours, first,
-                                          split, re, period, rate, coefficients, form_sign,
-                                          False, i)
-    c0, c1, c2, d0, d1, d2 = tsubaki_sums(position, velocity, kind, normal, neighbours, split,
-                                          last, re, period, rate, coefficients, form_sign,
-                                          True, i)
+    a0, a1, a2, b0, b1, b2 = tsubaki_sums(neighbourhood, velocity, first, split, rate,
+                                          coefficients, form_sign, False, i)
+    c0, c1, c2, d0, d1, d2 = tsubaki_sums(neighbourhood, velocity, split, last, rate,
+                                          coefficients, form_sign, True, i)
     return (divergence_scale * (a0 + c0) + laplacian_scale * (b0 + d0),
             divergence_scale * (a1 + c1) + laplacian_scale * (b1 + d1),
             divergence_scale * (a2 + c2) + laplacian_scale * (b2 + d2))
 
 
 @njit(inline="always", fastmath=True, cache=True)
-def add_tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours, re, period,
-                                rate, coefficients, form_sign, divergence_scale,
-                                laplacian_scale, acceleration, i):
+def add_tsubaki_acceleration_at(neighbourhood, velocity, rate, coefficients, form_sign,
+                                divergence_scale, laplacian_scale, acceleration, i):
     """a_i += (1/rho) div(tau)_i + div(nu grad u)_i (``tsubaki_acceleration_at``)."""
-    a0, a1, a2 = tsubaki_acceleration_at(position, velocity, kind, normal, start, neighbours,
-                                         re, period, rate, coefficients, form_sign,
-                                         divergence_scale, laplacian_scale, i)
+    a0, a1, a2 = tsubaki_acceleration_at(neighbourhood, velocity, rate, coefficients,
+                                         form_sign, divergence_scale, laplacian_scale, i)
     acceleration[i, 0] += a0
     acceleration[i, 1] += a1
     acceleration[i, 2] += a2
 
 
-NEIGHBOURS = ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "period")
 STRESSED = ParticleSet("stressed", is_stressed_at, ("kind", "start", "neighbours"))
 # The capped shear rate of the stressed particles; the others keep rate 0: no stress,
 # background viscosity. Reduced: the cap's uses, the largest |g| of a fluid particle.
 SHEAR_RATE = ParticlePass("shear_rate", capped_shear_rate_at, "stressed",
-                          NEIGHBOURS + ("rate_scale", "gamma_dot_max", "rate"),
+                          ("neighbourhood", "velocity", "rate_scale", "gamma_dot_max", "rate"),
                           reduce=("sum", "max"))
 # The stress divergence fused with the viscous term.
 STRESS = ParticlePass("stress", add_tsubaki_acceleration_at, "fluid",
-                      NEIGHBOURS + ("rate", "coefficients", "form_sign", "divergence_scale",
-                                    "laplacian_scale", "acceleration"))
+                      ("neighbourhood", "velocity", "rate", "coefficients", "form_sign",
+                       "divergence_scale", "laplacian_scale", "acceleration"))
 
 
 class TsubakiLaw(Section):

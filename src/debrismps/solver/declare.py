@@ -25,10 +25,17 @@ import numpy as np
 STEP_NAMES = (
     "position", "velocity", "kind", "normal", "number_density", "pressure", "acceleration",
     "position_work", "velocity_work", "active",
-    "start", "neighbours", "period", "re", "n0", "lam", "d0",
+    "start", "neighbours", "period", "re", "n0", "lam", "d0", "neighbourhood",
     "density", "sound_speed", "restitution", "wall_rule", "limit2", "form",
     "along_wall_normals", "body_force", "dt",
 )
+# The one argument a rule that sums over particle i's neighbours takes for them: where the
+# particles are, what they are (kinds, wall normals), the list (``neighbours`` of i at
+# ``start[i]:start[i + 1]``), the kernel's reach and the periods. A tuple of these names, so
+# that the rules' signatures stay short on both backends; a rule unpacks it with
+# ``position, kind, normal, start, neighbours, re, period = neighbourhood``.
+NEIGHBOURHOOD = ("position", "kind", "normal", "start", "neighbours", "re", "period")
+
 REDUCTIONS = ("sum", "max")
 # Names the generated drivers use themselves (and r0, s0, x0, ...: ``_reserved``).
 RESERVED = ("i", "t", "n", "a", "targets", "flags", "summary", "buffer", "rule", "np", "njit",
@@ -37,6 +44,11 @@ RESERVED = ("i", "t", "n", "a", "targets", "flags", "summary", "buffer", "rule",
 
 def _reserved(name: str) -> bool:
     return name in RESERVED or (name[:1] in "rsx" and name[1:].isdigit())
+
+
+def neighbourhood_of(names: dict) -> tuple:
+    """The ``neighbourhood`` tuple of the arrays and constants ``names`` holds by name."""
+    return tuple(names[name] for name in NEIGHBOURHOOD)
 
 
 @dataclass(frozen=True)
@@ -87,7 +99,7 @@ class ParticlePass:
     @property
     def visits_neighbours(self) -> bool:
         """Whether the rule loops over the neighbour list (for the pair-visit counts)."""
-        return "neighbours" in self.args
+        return "neighbourhood" in self.args or "neighbours" in self.args
 
 
 class PlugIn:

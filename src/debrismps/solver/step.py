@@ -16,7 +16,7 @@ from numba import njit
 from ..kinds import FLUID
 from ..operators.gradient import GRADIENT_FORMS
 from ..physics.pressure_gradient import correct_at
-from .declare import STEP_NAMES, ParticlePass, ParticleSet
+from .declare import STEP_NAMES, ParticlePass, ParticleSet, neighbourhood_of
 from .passes import collide_and_compress_at, predict_at
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
@@ -43,14 +43,13 @@ PREDICT = ParticlePass(
     swap=("position", "velocity"))
 COLLIDE_AND_COMPRESS = ParticlePass(
     "collide_and_compress", collide_and_compress_at, "listed",
-    ("position", "velocity", "kind", "normal", "start", "neighbours", "re", "n0", "period",
-     "limit2", "restitution", "wall_rule", "density", "sound_speed", "velocity_work",
-     "number_density", "pressure"),
+    ("neighbourhood", "velocity", "n0", "limit2", "restitution", "wall_rule", "density",
+     "sound_speed", "velocity_work", "number_density", "pressure"),
     reduce=("sum",), keep=(("velocity", "velocity_work"),), swap=("velocity",))
 CORRECT = ParticlePass(
     "correct", correct_at, "fluid",
-    ("position", "velocity", "pressure", "normal", "start", "neighbours", "re", "n0", "period",
-     "form", "along_wall_normals", "density", "dt", "position_work", "velocity_work"),
+    ("neighbourhood", "velocity", "pressure", "n0", "form", "along_wall_normals", "density",
+     "dt", "position_work", "velocity_work"),
     keep=(("position", "position_work"), ("velocity", "velocity_work")),
     swap=("position", "velocity"))
 
@@ -125,6 +124,7 @@ class StepPlan:
         names.update(self._fixed)
         names.update(active=nl.active, start=nl.start, neighbours=nl.neighbours, period=period,
                      body_force=body_force, dt=dt)
+        names["neighbourhood"] = neighbourhood_of(names)
         if owner is not None:
             names.update(self.constants[owner])
             names.update(owner_fields[owner])

@@ -21,6 +21,7 @@ from ..neighbours import NeighbourList  # noqa: E402
 from ..operators import (KernelConstants, gradient, laplacian_scalar,  # noqa: E402
                          tensor_divergence, velocity_gradient)
 from ..operators.gradient import DIFFERENCE  # noqa: E402
+from ..solver.declare import neighbourhood_of  # noqa: E402
 from .common import CaseResult, figure_path  # noqa: E402
 
 N0_SPEC = 22.8093
@@ -46,27 +47,28 @@ def check_operators() -> dict[str, float]:
     d0 = kernel.d0
     period = np.zeros(3)
     n = len(position)
+    kind = np.zeros(n, dtype=np.int8)
+    neighbourhood = neighbourhood_of({"position": position, "kind": kind,
+                                      "normal": np.zeros((n, 3)), "start": nl.start,
+                                      "neighbours": nl.neighbours, "re": kernel.re,
+                                      "period": period})
     errors = {"n0": abs(kernel.n0 - N0_SPEC) / N0_SPEC,
               "lambda": abs(kernel.lam / d0**2 - LAMBDA_SPEC) / LAMBDA_SPEC}
 
     coeff = np.array([1.5, -2.0, 0.75])
     linear = position @ coeff + 3.0
     grad = np.empty((n, 3))
-    gradient(position, linear, np.zeros_like(position), nl.start, nl.neighbours, kernel.re,
-             kernel.n0, period, DIFFERENCE, False, grad)
+    gradient(neighbourhood, linear, kernel.n0, DIFFERENCE, False, grad)
     errors["gradient_linear"] = np.abs(grad[full] - coeff).max() / np.abs(coeff).max()
 
     lap = np.empty(n)
-    laplacian_scalar(position, position[:, 0] ** 2, nl.start, nl.neighbours, kernel.re,
-                     kernel.n0, kernel.lam, period, lap)
+    laplacian_scalar(neighbourhood, position[:, 0] ** 2, kernel.n0, kernel.lam, lap)
     errors["laplacian_x2"] = np.abs(lap[full] - 2.0).max() / 2.0
 
     matrix = np.array([[0.3, -1.2, 2.0], [0.5, 0.1, -0.7], [1.1, 0.4, -0.2]])
     velocity = position @ matrix.T
-    kind = np.zeros(n, dtype=np.int8)
     vg = np.empty((n, 3, 3))
-    velocity_gradient(position, velocity, kind, np.zeros((n, 3)), nl.start, nl.neighbours,
-                      kernel.re, kernel.n0, period, vg)
+    velocity_gradient(neighbourhood, velocity, kernel.n0, vg)
     errors["velocity_gradient_linear"] = np.abs(vg[full] - matrix).max() / np.abs(matrix).max()
 
     # tau_ab(x) = T0_ab + sum_c B_abc x_c has divergence sum_b B_abb.
@@ -76,8 +78,7 @@ def check_operators() -> dict[str, float]:
     tensor = base[None] + np.einsum("abc,nc->nab", slope, position)
     expected = np.einsum("abb->a", slope)
     div = np.empty((n, 3))
-    tensor_divergence(position, tensor, kind, np.zeros((n, 3)), nl.start, nl.neighbours,
-                      kernel.re, kernel.n0, period, 0, div)
+    tensor_divergence(neighbourhood, tensor, kernel.n0, 0, div)
     errors["divergence_linear"] = np.abs(div[full] - expected).max() / np.abs(expected).max()
     return {k: float(v) for k, v in errors.items()}
 
