@@ -124,3 +124,27 @@ def test_a_common_drift_does_not_close_the_skin():
         assert all(close[i] <= listed[i] for i in np.flatnonzero(nl.active))
         assert not any(fluid[list(close[i])].any() for i in np.flatnonzero(~nl.active))
     assert steps > 1.8 * 0.5 * skin / step[0]  # the plain rule stops after skin / (2 * 2e-5)
+
+
+def test_the_list_does_not_depend_on_the_block_of_targets(monkeypatch):
+    # The build searches its targets in blocks and writes their lists behind each other, in
+    # an array that grows as it must: blocks of 7 targets (many blocks, many growths) give
+    # the very arrays of one block, moving particles first or scattered among fixed ones.
+    import debrismps.neighbours as neighbours
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(11)
+    position = rng.uniform(0, 0.1, (600, 3))
+    kind = np.where(position[:, 2] < 0.03, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    kind[position[:, 1] > 0.09] = Kind.WALL_SLIP
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    for order in (np.argsort(kind != Kind.FLUID, kind="stable"), np.arange(600)):
+        p, k = position[order], kind[order]
+        built = []
+        for block in (neighbours.BLOCK, 7):
+            monkeypatch.setattr(neighbours, "BLOCK", block)
+            nl = NeighbourList(domain, re=0.012, skin=0.003)
+            nl.build(p, moving=k == Kind.FLUID, kind=k)
+            built.append((nl.start.copy(), nl.neighbours.copy(), nl.active.copy()))
+        for a, b in zip(*built):
+            np.testing.assert_array_equal(a, b)
+        assert built[0][1].size > 1000 and not built[0][2].all()  # lists, and idle walls

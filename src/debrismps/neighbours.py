@@ -95,8 +95,13 @@ def _neighbour_cell(c, offset, n, periodic):
 COUNT = 0  # count the neighbours of each target
 MARK = 1  # count them and mark every particle reached
 FILL = 2  # write them into the list
+FILL_AND_MARK = 3  # write them and mark every particle reached (``_scan_pairs`` only)
+CANDIDATES = 4  # count the candidates, a bound on the neighbours, without testing them
 
-CHUNK = 256  # targets per work item of the fill: each work item reuses one buffer
+CHUNK = 256  # particles per work item of the displacement extent
+# Targets per scan of the list build: bounds its scratch to about 4 kB per target (each
+# holds one slot per candidate, about 3 per neighbour).
+BLOCK = 16384
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -111,6 +116,8 @@ def _scan_range(by_cell, cell_position, first, last, i, xi, yi, zi, period, cuto
     keeps it only if it is a hit): about three candidates in four are rejected, in no
     predictable order.
     """
+    if mode == CANDIDATES:
+        return found + (last - first)
     for m in range(first, last):
         dx = wrap(cell_position[m, 0] - xi, period[0])
         dy = wrap(cell_position[m, 1] - yi, period[1])
@@ -186,28 +193,37 @@ def pack_slip_last(kind, source, first, count, target, slot):
 
 @njit(parallel=True, fastmath=True, cache=True)
 def _scan_pairs(position, cell, cell_start, by_cell, cell_position, shape, offsets, offset_count,
-                period, cutoff, targets, start, neighbours, mode, reached, capacity, kind):
-    """Count (``COUNT``, ``MARK``) or write (``FILL``) the neighbours of ``targets``.
-
-    Counting writes particle i's count to ``start[i + 1]``; ``MARK`` also sets ``reached[j]``
-    for every neighbour j. ``FILL`` needs ``capacity`` > the largest count. The loop runs over
-    the targets, not over all particles, so that both threads share the work when the targets
-    are a small block of the particles. ``FILL`` puts free-slip wall particles (by ``kind``)
-    last in each list.
-    """
+                period, cutoff, targets, count, mode, reached, kind, capacity, slot, scratch):
+    """For each target ``t``, particle ``targets[t]``: count[t] = its candidates
+    (``CANDIDATES``) or its neighbours (``COUNT``, ``MARK``: also sets ``reached[j]`` for every
+    neighbour j); ``FILL`` and ``FILL_AND_MARK`` also write them to ``scratch[slot[t]:]``, free-slip
+    wall particles (by ``kind``) last. Each work item of ``CHUNK`` targets searches into one
+    buffer of ``capacity`` slots, more than any of its targets has candidates."""
     cutoff2 = cutoff * cutoff
+    fills = mode == FILL or mode == FILL_AND_MARK
     chunks = (targets.shape[0] + CHUNK - 1) // CHUNK
     for chunk in prange(chunks):
-        buffer = np.empty(capacity if mode == FILL else 1, dtype=np.int32)
+        buffer = np.empty(capacity if fills else 1, dtype=np.int32)
         for t in range(chunk * CHUNK, min((chunk + 1) * CHUNK, targets.shape[0])):
-            i = targets[t]
             found = scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape,
-                                  offsets, offset_count, period, cutoff2, mode, buffer, 0,
-                                  reached, i)
-            if mode == FILL:
-                pack_slip_last(kind, buffer, 0, found, neighbours, start[i])
-            else:
-                start[i + 1] = found
+                                  offsets, offset_count, period, cutoff2,
+                                  FILL if fills else mode, buffer, 0, reached, targets[t])
+            if mode == FILL_AND_MARK:
+                # Marked from the list, not in the search: a store per neighbour instead of
+                # a branch per candidate.
+                for k in range(found):
+                    reached[buffer[k]] = 1
+            if fills:
+                pack_slip_last(kind, buffer, 0, found, scratch, slot[t])
+            count[t] = found
+
+
+@njit(parallel=True, cache=True)
+def _copy_lists(scratch, slot, count, place, neighbours):
+    """neighbours[place[t]:place[t] + count[t]] = scratch[slot[t]:slot[t] + count[t]]."""
+    for t in prange(slot.shape[0]):
+        for k in range(count[t]):
+            neighbours[place[t] + k] = scratch[slot[t] + k]
 
 
 @njit(inline="always", fastmath=True, cache=True)
@@ -285,6 +301,53 @@ def skin_may_close(spread: float, advance: float, skin: float) -> bool:
     return 2.0 * (spread + advance) >= skin
 
 
+_NO_LIST = np.zeros(0, dtype=np.int32)
+
+
+class _ListWriter:
+    """The neighbour lists written so far, in one array that grows when it must."""
+
+    def __init__(self, size: int):
+        self.out = np.empty(size, dtype=np.int32)
+        self.used = 0
+
+    def room(self, size: int) -> int:
+        """The place of ``size`` more entries, made room for."""
+        if self.used + size > self.out.size:
+            grown = np.empty(max(2 * self.out.size, self.used + size), dtype=np.int32)
+            grown[:self.used] = self.out[:self.used]
+            self.out = grown
+        place = self.used
+        self.used += size
+        return place
+
+    def written(self) -> np.ndarray:
+        return self.out[:self.used]
+
+
+def _fill(grid: tuple, targets: np.ndarray, mode: int, reached: np.ndarray, kind: np.ndarray,
+          found: np.ndarray, lists: _ListWriter) -> None:
+    """List the neighbours of ``targets`` (ascending), after the lists written so far:
+    ``found[i]`` gets particle i's count. Each block of targets is searched once, its lists
+    written to a scratch of one slot per candidate, then copied behind the others."""
+    none = np.zeros(0, dtype=np.int64)
+    for first in range(0, targets.size, BLOCK):
+        block = targets[first:first + BLOCK]
+        candidates = np.empty(block.size, dtype=np.int64)
+        _scan_pairs(*grid, block, candidates, CANDIDATES, reached, kind, 1, none, _NO_LIST)
+        slot = np.zeros(block.size, dtype=np.int64)
+        np.cumsum(candidates[:-1], out=slot[1:])
+        scratch = np.empty(int(slot[-1] + candidates[-1]), dtype=np.int32)
+        count = np.empty(block.size, dtype=np.int64)
+        _scan_pairs(*grid, block, count, mode, reached, kind, int(candidates.max()) + 1, slot,
+                    scratch)
+        found[block] = count
+        place = np.zeros(block.size, dtype=np.int64)
+        np.cumsum(count[:-1], out=place[1:])
+        place += lists.room(int(count.sum()))
+        _copy_lists(scratch, slot, count, place, lists.out)
+
+
 class ListGeometry:
     """What a Verlet list of either backend is built on: the domain, the cutoff re + skin and
     the cell grid of that cutoff."""
@@ -345,27 +408,29 @@ class NeighbourList(ListGeometry):
         np.cumsum(counts, out=cell_start[1:])
         grid = (position, cell, cell_start, by_cell, position[by_cell], g.shape, g.offsets,
                 g.offset_count, self.period, self.cutoff)
-        start = np.zeros(n + 1, dtype=np.int64)
-        no_list = np.zeros(0, dtype=np.int32)
-        no_marks = np.zeros(0, dtype=np.uint8)
         if kind is None:
             kind = np.zeros(n, dtype=np.int8)  # no slip walls: lists in search order
+        found = np.zeros(n, dtype=np.int64)
+        lists = _ListWriter(int(1.1 * self.neighbours.size) + 1)
         if moving is None:
             active = np.ones(n, dtype=np.bool_)
-            _scan_pairs(*grid, np.arange(n), start, no_list, COUNT, no_marks, 0, kind)
+            _fill(grid, np.arange(n), FILL, np.zeros(0, dtype=np.uint8), kind, found, lists)
         else:
-            # Count the moving particles' neighbours, marking the fixed ones they reach; then
-            # count for those fixed ones. Every list is then written in one more pass.
+            # The moving particles that lead the order (the stepper sorts the fluid first) are
+            # listed in the scan that marks the fixed ones they reach; the other moving ones
+            # (inlets) only mark. Then every other particle with a list is listed in order.
+            leading = n if moving.all() else int(np.argmin(moving))
             reached = np.zeros(n, dtype=np.uint8)
-            _scan_pairs(*grid, np.flatnonzero(moving), start, no_list, MARK, reached, 0, kind)
+            _fill(grid, np.arange(leading), FILL_AND_MARK, reached, kind, found, lists)
+            others = np.flatnonzero(moving[leading:]) + leading
+            _scan_pairs(*grid, others, np.empty(others.size, dtype=np.int64), MARK, reached, kind,
+                        1, np.zeros(0, dtype=np.int64), _NO_LIST)
             active = moving | reached.view(np.bool_)
-            _scan_pairs(*grid, np.flatnonzero(active & ~moving), start, no_list, COUNT,
-                        no_marks, 0, kind)
-        capacity = int(start.max()) + 1  # the fill writes one candidate past the last hit
-        np.cumsum(start, out=start)
-        neighbours = np.empty(start[-1], dtype=np.int32)
-        _scan_pairs(*grid, np.flatnonzero(active), start, neighbours, FILL, no_marks, capacity,
-                    kind)
+            _fill(grid, np.flatnonzero(active[leading:]) + leading, FILL, reached, kind, found,
+                  lists)
+        start = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(found, out=start[1:])
+        neighbours = lists.written()
         self.start, self.neighbours = start, neighbours
         self.active = active
         self.reference = position.copy()
