@@ -116,3 +116,34 @@ def test_measurement_times_follow_the_end_time():
     assert measurement_times(2.0) == [0.5, 1.0, 1.5, 2.0]
     assert measurement_times(0.5) == [0.5]
     assert measurement_times(0.7) == [0.5, 0.7]
+
+
+def test_cases_side_by_side_are_the_cases_one_after_another(tmp_path):
+    # With --workers each case runs as a `debrismps run` process on a local Dask cluster,
+    # with one numba thread here: the same cases, so the same time series (no result depends
+    # on the thread count; code compiled in another process may differ in the last bit,
+    # docs/checkpoints.md, which 0.05 s cannot grow past 1e-9).
+    import numpy as np
+
+    one, two = tmp_path / "one", tmp_path / "two"
+    common = ["--d0", D0, "--end-time", "0.05", "--quiet"]
+    assert main(["reproduce", "--out", str(one), *common]) == 0
+    assert main(["reproduce", "--out", str(two), *common, "--workers", "2",
+                 "--threads-per-worker", "1"]) == 0
+    for entry in PAPER_CASES:
+        series = [np.loadtxt(out / entry.directory / "timeseries.csv", delimiter=",",
+                             skiprows=1) for out in (one, two)]
+        assert series[0].shape[0] > 3
+        np.testing.assert_allclose(series[1], series[0], rtol=1e-9, atol=1e-12)
+        summary = json.loads((two / entry.directory / "summary.json").read_text())
+        assert summary["machine"]["numba_threads"] == 1
+    assert json.loads((two / "reproduction.json").read_text())["settings"]["numba_threads"] == 1
+    # Run again, the completed cases are kept and the comparison written anew.
+    assert main(["reproduce", "--out", str(two), *common, "--workers", "2"]) == 0
+
+
+def test_a_gpu_series_refuses_workers(tmp_path, capsys):
+    code = main(["reproduce", "--out", str(tmp_path / "s"), "--backend", "cuda", "--workers",
+                 "2"])
+    assert code == 2
+    assert "--workers" in capsys.readouterr().err

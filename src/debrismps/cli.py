@@ -108,6 +108,12 @@ def build_parser() -> argparse.ArgumentParser:
                             help="simulated time per case [s] (default 2.0)")
         series.add_argument("--backend", choices=["cpu", "cuda"], default="cpu",
                             help="run the cases on the CPU (default) or an NVIDIA GPU")
+        series.add_argument("--workers", type=_positive_int,
+                            help="cases run side by side on local Dask workers (default: "
+                                 + ("one after another" if name == "reproduce" else
+                                    "one per core") + ")")
+        series.add_argument("--threads-per-worker", type=_positive_int,
+                            help="numba threads of each case (default: cores / workers)")
         series.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
         series.add_argument("--quiet", action="store_true", help="no progress line")
 
@@ -243,8 +249,13 @@ def _cuda_bench(args) -> int:
 def _series(args) -> int:
     from .reproduce import run_reproduction
 
+    if args.backend == "cuda" and (args.workers or 1) > 1:
+        raise CaseError("--workers: the cases of a series on the GPU run one after another; "
+                        "leave --workers out with --backend cuda")
     result, unfinished = run_reproduction(args.out, args.d0, args.end_time, force=args.force,
-                                          progress=not args.quiet, backend=args.backend)
+                                          progress=not args.quiet, backend=args.backend,
+                                          workers=args.workers or 1,
+                                          threads_per_worker=args.threads_per_worker)
     if result:
         print(f"wrote the comparison in {args.out}")
     if unfinished:

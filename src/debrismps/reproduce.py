@@ -10,6 +10,11 @@ Every case runs into its own ordinary run directory under the output directory, 
 them can be opened in ParaView or rerun alone. A series is resumable: run the same command
 again on the same directory and completed cases are kept, interrupted ones continue from their
 newest checkpoint, and the rest start; the comparison is then written from all of them.
+
+With ``workers`` the cases run side by side, each as a ``debrismps run`` process on a local
+Dask cluster (the sweep's machinery, ``sweep.execute``): on a machine of few cores, cases of
+one thread each use them better than one case of all threads, whose serial parts (the list
+build's sorting, numpy's permutations) leave cores idle.
 """
 
 from __future__ import annotations
@@ -17,7 +22,6 @@ from __future__ import annotations
 import os
 import shutil
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numba
@@ -26,6 +30,7 @@ from .case import Case, CaseError, load_case
 from .io.checkpoint import newest_checkpoint
 from .io.files import read_json, write_json
 from .paper import PLANVIEW_TIMES, PROFILE_TIME, STATION
+from .shipped_examples import EXAMPLES_DIR
 
 
 @dataclass(frozen=True)
@@ -53,14 +58,17 @@ def measurement_times(end_time: float) -> list[float]:
     return sorted(times)
 
 
-def series_case(entry: SeriesCase, d0: float, end_time: float, backend: str = "cpu") -> Case:
-    path = resources.files("debrismps").joinpath("examples", f"{entry.example}.toml")
+def series_overrides(d0: float, end_time: float, backend: str = "cpu") -> dict:
+    """What a series changes in each shipped case file."""
     times = measurement_times(end_time)
-    overrides = {"particles.d0": d0, "time.end_time": end_time, "numerics.backend": backend,
-                 "measurements.profile_times": times, "measurements.planview_times": times,
-                 "measurements.profile_station": STATION}
-    with resources.as_file(path) as file:
-        return load_case(file, overrides)
+    return {"particles.d0": d0, "time.end_time": end_time, "numerics.backend": backend,
+            "measurements.profile_times": times, "measurements.planview_times": times,
+            "measurements.profile_station": STATION}
+
+
+def series_case(entry: SeriesCase, d0: float, end_time: float, backend: str = "cpu") -> Case:
+    return load_case(EXAMPLES_DIR / f"{entry.example}.toml",
+                     series_overrides(d0, end_time, backend))
 
 
 def prepare_series(out: Path, settings: dict, force: bool) -> Path:
@@ -90,16 +98,20 @@ def prepare_series(out: Path, settings: dict, force: bool) -> Path:
 
 
 def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, force: bool,
-               progress: bool) -> tuple[dict[str, Path], list[str]]:
-    """Run (or keep, or resume) every case of a series; returns its run directories and the
-    keys of the cases that did not complete (a failed case does not stop the others; an
-    interrupted one stops the series, to be continued by the same command)."""
-    from .run import run_case
-
+               progress: bool, workers: int = 1,
+               threads_per_worker: int | None = None) -> tuple[dict[str, Path], list[str]]:
+    """Run (or keep, or resume) every case of a series, one after another or on ``workers``
+    local Dask workers; returns its run directories and the keys of the cases that did not
+    complete (a failed case does not stop the others; an interrupted one stops the series, to
+    be continued by the same command)."""
     d0, end_time = settings["d0"], settings["end_time"]
     backend = settings.get("backend", "cpu")
     cases = {e.key: series_case(e, d0, end_time, backend) for e in entries}  # bad input first
     out = prepare_series(out, settings, force)
+    if workers > 1:
+        return _run_side_by_side(out, entries, settings, progress, workers, threads_per_worker)
+    from .run import run_case
+
     runs: dict[str, Path] = {}
     unfinished: list[str] = []
     for number, entry in enumerate(entries, start=1):
@@ -123,14 +135,47 @@ def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, fo
     return runs, unfinished
 
 
+def _run_side_by_side(out: Path, entries: tuple[SeriesCase, ...], settings: dict,
+                      progress: bool, workers: int,
+                      threads_per_worker: int | None) -> tuple[dict[str, Path], list[str]]:
+    from .case import format_assignment
+    from .sweep.execute import MemberJob, dask_client, execute
+    from .sweep.runner import STOP_FILE, ProgressLine
+
+    threads = threads_per_worker or max(1, (os.cpu_count() or 1) // workers)
+    overrides = series_overrides(settings["d0"], settings["end_time"],
+                                 settings.get("backend", "cpu"))
+    stop_file = out / STOP_FILE
+    stop_file.unlink(missing_ok=True)  # a stop asked of an earlier run of the series
+    runs = {e.key: out / e.directory for e in entries}
+    jobs = [MemberJob(id=e.key, base=str(EXAMPLES_DIR / f"{e.example}.toml"),
+                      assignments=tuple(format_assignment(k, v) for k, v in overrides.items()),
+                      run_dir=str(runs[e.key]), log=str(out / "logs" / f"{e.directory}.log"),
+                      stop_file=str(stop_file), numba_threads=threads, figures=False)
+            for e in entries
+            if read_json(runs[e.key] / "summary.json").get("status") != "completed"]
+    _say(progress, f"{len(entries) - len(jobs)} of {len(entries)} cases complete, kept; "
+                   f"{len(jobs)} to run on {workers} workers of {threads} thread(s)")
+    if not jobs:
+        return runs, []
+    with dask_client(workers, None) as client:
+        outcomes = execute(client, jobs, stop_file, ProgressLine(jobs, enabled=progress).report)
+    unfinished = [key for key, outcome in outcomes.items() if outcome["status"] != "completed"]
+    for key in unfinished:
+        _say(True, f"{key}: {outcomes[key]['status']}: {outcomes[key].get('reason', '')}")
+    return runs, unfinished
+
+
 def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
-                     force: bool = False, progress: bool = True,
-                     backend: str = "cpu") -> tuple[dict, list[str]]:
+                     force: bool = False, progress: bool = True, backend: str = "cpu",
+                     workers: int = 1,
+                     threads_per_worker: int | None = None) -> tuple[dict, list[str]]:
     """Run the paper's cases and write the comparison; returns (result, unfinished)."""
     from .analysis.reproduction import write_reproduction
 
     settings = _settings("reproduce", out, d0, end_time, backend)
-    runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress)
+    runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress,
+                                  workers=workers, threads_per_worker=threads_per_worker)
     if any(not (runs[k] / "summary.json").is_file() for k in runs):
         return {}, unfinished  # interrupted before every case had started: nothing to compare
     settings["numba_threads"] = _threads_used(runs.values(), settings["numba_threads"])

@@ -76,7 +76,8 @@ def _sensitivity(args) -> int:
     with resources.as_file(sweep_file) as path:
         return sweep_command(argparse.Namespace(
             command="sweep", sweep_file=path, out=args.out,
-            workers=1 if args.backend == "cuda" else None, threads_per_worker=None,
+            workers=1 if args.backend == "cuda" else args.workers,
+            threads_per_worker=args.threads_per_worker,
             scheduler=None, quiet=args.quiet, no_member_figures=False,
             set=[format_assignment("particles.d0", args.d0),
                  format_assignment("time.end_time", args.end_time),
