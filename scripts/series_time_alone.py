@@ -9,7 +9,8 @@ this machine (after 10 to warm up), and integrates the step cost over the simula
 
 It prints one line per checkpoint (time, ms/step, list builds per 100 steps, fluid
 particles) and the estimate per run; the step cost of a run grows with its fluid, so the
-more checkpoints the run kept, the closer the estimate.
+more checkpoints the run kept, the closer the estimate. It times the steps only: the run's
+outputs (snapshots, plan views, gauges, checkpoints) come on top.
 """
 
 import json

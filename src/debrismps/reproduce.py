@@ -12,9 +12,8 @@ again on the same directory and completed cases are kept, interrupted ones conti
 newest checkpoint, and the rest start; the comparison is then written from all of them.
 
 With ``workers`` the cases run side by side, each as a ``debrismps run`` process on a local
-Dask cluster (the sweep's machinery, ``sweep.execute``): on a machine of few cores, cases of
-one thread each use them better than one case of all threads, whose serial parts (the list
-build's sorting, numpy's permutations) leave cores idle.
+Dask cluster (the sweep's machinery, ``sweep.execute``), for machines where one case does not
+use all the cores well (``docs/performance.md``, "Cases side by side").
 """
 
 from __future__ import annotations
