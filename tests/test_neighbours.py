@@ -126,6 +126,45 @@ def test_a_common_drift_does_not_close_the_skin():
     assert steps > 1.8 * 0.5 * skin / step[0]  # the plain rule stops after skin / (2 * 2e-5)
 
 
+def test_a_fixed_particle_does_not_advance():
+    # Fluid drifting over fixed walls, with the coming step's advance a = 25 drift steps:
+    # a fluid-wall pair closes by at most the drift plus a (the wall stays), so the list
+    # lasts until drift + a reaches the skin, not drift + 2 a (the rule that lets every
+    # particle advance). At each step it keeps, every pair within re stays listed with the
+    # fluid moved a farther, along the drift or in any direction.
+    from oracle import neighbour_sets
+
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(9)
+    position = rng.uniform(0, 0.1, (800, 3))
+    kind = np.where(position[:, 2] < 0.02, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    fluid = kind == Kind.FLUID
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    re, skin, drift = 0.012, 0.003, 2e-5
+    advance = 25 * drift
+    nl = NeighbourList(domain, re=re, skin=skin)
+    nl.build(position, moving=fluid, kind=kind)
+    listed = lists_as_sets(nl)
+    moved = position.copy()
+    steps = 0
+    while True:
+        moved[fluid] += np.array([drift, 0.0, 0.0]) + rng.uniform(-6e-7, 6e-7, (fluid.sum(), 3))
+        if nl.needs_rebuild(moved, advance=advance, kind=kind):
+            break
+        steps += 1
+        turn = rng.normal(size=(fluid.sum(), 3))
+        for ahead in (np.array([advance, 0.0, 0.0]),
+                      advance * turn / np.linalg.norm(turn, axis=1)[:, None]):
+            later = moved.copy()
+            later[fluid] += ahead
+            close = neighbour_sets(later, domain.period, re)
+            assert all(close[i] <= listed[i] for i in np.flatnonzero(nl.active))
+            assert not any(fluid[list(close[i])].any() for i in np.flatnonzero(~nl.active))
+    # Kept until drift + a ~ skin: (skin - a) / drift = 125 steps, less the jitter's 3 %;
+    # the rule drift + 2 a stops after 100.
+    assert steps >= 0.97 * (skin - advance) / drift - 1
+
+
 def test_the_list_does_not_depend_on_the_block_of_targets(monkeypatch):
     # The build searches its targets in blocks and writes their lists behind each other, in
     # an array that grows as it must: blocks of 7 targets (many blocks, many growths) give

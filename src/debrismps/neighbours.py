@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit, prange
 
 from .domain import Domain
-from .kinds import REMOVED, WALL_SLIP
+from .kinds import FLUID, INLET, REMOVED, WALL_SLIP
 from .operators.pair import rint, wrap
 
 
@@ -249,56 +249,90 @@ def displacement2_at(position, reference, period, i):
     return d0 * d0 + d1 * d1 + d2 * d2
 
 
+@njit(inline="always", cache=True)
+def moves_at(kind, i):
+    """Whether particle i moves: fluid, or inlet (carried at the inflow velocity). The others,
+    walls, keep their place for the whole run."""
+    return kind[i] == FLUID or kind[i] == INLET
+
+
+# The box of the moving particles' displacements starts empty: each bound at -UNREACHED. A
+# finite sentinel, since fast math assumes no infinities.
+UNREACHED = 1e300
+
+
 @njit(parallel=True, fastmath=True, cache=True)
 def _chunk_extents(position, reference, period, kind):
-    """Per chunk of particles: the largest |d_i|^2, then -lowest and highest d_i per axis,
-    over the displacements d_i since ``reference`` was taken, each at least 0. Removed
-    particles, parked far from all the others until the next rebuild, do not count."""
+    """Per chunk of particles, over the displacements d_i since ``reference`` was taken: the
+    largest |d_i|^2 (at least 0); -lowest and highest d_i per axis over the moving particles
+    (``moves_at``; -UNREACHED if the chunk has none); 1 if the chunk holds a fixed particle,
+    else 0. Removed particles, parked far from all the others until the next rebuild, do not
+    count."""
     n = position.shape[0]
     chunks = (n + CHUNK - 1) // CHUNK
     # Filled in the loop: an array expression here would compile as a parallel loop of its own.
-    extent = np.empty((chunks, 7))
+    extent = np.empty((chunks, 8))
     for c in prange(chunks):
-        for k in range(7):
-            extent[c, k] = 0.0
+        extent[c, 0] = 0.0
+        for k in range(1, 7):
+            extent[c, k] = -UNREACHED
+        extent[c, 7] = 0.0
         for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
             if kind[i] != REMOVED:
                 d0, d1, d2 = displacement_at(position, reference, period, i)
                 extent[c, 0] = max(extent[c, 0], d0 * d0 + d1 * d1 + d2 * d2)
-                extent[c, 1] = max(extent[c, 1], -d0)
-                extent[c, 2] = max(extent[c, 2], -d1)
-                extent[c, 3] = max(extent[c, 3], -d2)
-                extent[c, 4] = max(extent[c, 4], d0)
-                extent[c, 5] = max(extent[c, 5], d1)
-                extent[c, 6] = max(extent[c, 6], d2)
+                if moves_at(kind, i):
+                    extent[c, 1] = max(extent[c, 1], -d0)
+                    extent[c, 2] = max(extent[c, 2], -d1)
+                    extent[c, 3] = max(extent[c, 3], -d2)
+                    extent[c, 4] = max(extent[c, 4], d0)
+                    extent[c, 5] = max(extent[c, 5], d1)
+                    extent[c, 6] = max(extent[c, 6], d2)
+                else:
+                    extent[c, 7] = 1.0
     return extent
 
 
 def displacement_extent(position, reference, period, kind):
-    """(largest |d_i|, lowest d_i per axis, highest d_i per axis) over the displacements d_i
-    since ``reference`` was taken, the box widened to hold 0 (``_chunk_extents``)."""
-    top = _chunk_extents(position, reference, period, kind).max(axis=0, initial=0.0)
-    return np.sqrt(top[0]), -top[1:4], top[4:7]
+    """(largest |d_i|, lowest d_i per axis and highest d_i per axis over the moving
+    particles, whether any particle is fixed) over the displacements d_i since ``reference``
+    was taken (``_chunk_extents``)."""
+    top = _chunk_extents(position, reference, period, kind).max(axis=0, initial=-UNREACHED)
+    return np.sqrt(max(top[0], 0.0)), -top[1:4], top[4:7], bool(top[7] > 0.0)
 
 
 def spread_of_displacements(moved: float, lower, upper) -> float:
-    """R such that every particle lies within R of one common displacement c.
+    """R such that every moving particle lies within R of one common displacement c.
 
     Two particles i and j have come closer by at most |d_i - d_j| <= |d_i - c| + |d_j - c|,
     for any vector c. With c = 0, R is the largest displacement ``moved``; with c the centre
-    of the box [lower, upper] of all displacements (which holds 0, the fixed particles'), R
-    is the box's half-diagonal, far less when the flow moves as a whole: the running flume
-    needs a rebuild every 22 steps instead of every 11. Either bound holds, so the smaller.
+    of the box [lower, upper] of the moving particles' displacements, R is the box's
+    half-diagonal, far less when the flow moves as a whole. Either bound holds, so the
+    smaller; an empty box (no moving particle) gives ``moved``.
     """
-    half = 0.5 * (np.asarray(upper, dtype=np.float64) - np.asarray(lower, dtype=np.float64))
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    if np.any(upper < lower):
+        return float(moved)
+    half = 0.5 * (upper - lower)
     return min(float(moved), float(np.sqrt(np.dot(half, half))))
 
 
-def skin_may_close(spread: float, advance: float, skin: float) -> bool:
-    """True if two particles could come within ``re`` without being listed: each is within
-    ``spread`` of a common displacement, and may move ``advance`` farther in the coming
-    step."""
-    return 2.0 * (spread + advance) >= skin
+def skin_may_close(moved: float, lower, upper, fixed: bool, advance: float,
+                   skin: float) -> bool:
+    """True if two particles could come within ``re`` without being listed, with the
+    displacements since the build summed up as in ``displacement_extent`` and ``advance``,
+    how far a particle may move farther in the coming step.
+
+    Two moving particles lie within R (``spread_of_displacements``) of a common
+    displacement and may both advance: they close by at most 2 (R + advance). A moving
+    particle and a fixed one (a wall, d = 0) close by at most ``moved`` + advance: the
+    fixed one does not advance. Two fixed ones do not close. One rule 2 (R + advance) for
+    every pair, R over all particles, rebuilt the 5 mm water flume every 5.7 steps instead
+    of every 7.1 (docs/performance.md).
+    """
+    spread = spread_of_displacements(moved, lower, upper)
+    return (2.0 * (spread + advance) >= skin) or (fixed and moved + advance >= skin)
 
 
 _NO_LIST = np.zeros(0, dtype=np.int32)
@@ -441,11 +475,11 @@ class NeighbourList(ListGeometry):
         """True if two particles could come within ``re`` without being listed.
 
         ``advance`` bounds how far any particle moves during the coming step
-        (``spread_of_displacements`` and ``skin_may_close`` give the rule).
+        (``skin_may_close`` gives the rule).
         """
         if position.shape[0] != self.reference.shape[0]:
             return True
         if kind is None:
             kind = np.zeros(position.shape[0], dtype=np.int8)
-        moved, lower, upper = displacement_extent(position, self.reference, self.period, kind)
-        return skin_may_close(spread_of_displacements(moved, lower, upper), advance, self.skin)
+        extent = displacement_extent(position, self.reference, self.period, kind)
+        return skin_may_close(*extent, advance, self.skin)

@@ -12,7 +12,7 @@ from __future__ import annotations
 from numba import cuda, float64
 
 from ..kinds import REMOVED
-from ..neighbours import displacement_at
+from ..neighbours import UNREACHED, displacement_at, moves_at
 from ..solver.passes import fluid_speed2_at
 from .device import SIMULATED, THREADS, shared
 
@@ -20,12 +20,14 @@ from .device import SIMULATED, THREADS, shared
 MAX_SPEED2 = 0  # largest |u|^2 of a fluid particle (inf if one is not finite)
 SPEED2_SUM = 1  # sum of |u|^2 over fluid particles
 MAX_MOVED2 = 2  # largest squared displacement since the neighbour list was built
-MOVED_LOW = 3  # 3, 4, 5: minus the lowest displacement per axis since the list was built
-MOVED_HIGH = 6  # 6, 7, 8: the highest (the box of displacements holds 0, as on the CPU)
-PASS_SLOTS = 9
+MOVED_LOW = 3  # 3, 4, 5: minus the lowest displacement of a moving particle per axis
+MOVED_HIGH = 6  # 6, 7, 8: the highest (both -UNREACHED if none moves, as on the CPU)
+HAS_FIXED = 9  # 1 if some particle is fixed (a wall), else 0
+PASS_SLOTS = 10
 
 _fluid_speed2_at = shared(fluid_speed2_at)
 _displacement_at = shared(displacement_at)
+_moves_at = shared(moves_at)
 
 
 @cuda.jit(device=True)
@@ -71,23 +73,36 @@ def clear_summary(summary):
     if cuda.grid(1) == 0:
         for k in range(summary.shape[0]):
             summary[k] = 0.0
+        for k in range(MOVED_LOW, MOVED_HIGH + 3):
+            summary[k] = -UNREACHED
 
 
 @cuda.jit
 def measure(position, reference, velocity, kind, period, summary):
-    """Speeds and the displacement since the list was built (retired particles, parked,
-    left out), into ``summary``."""
+    """Speeds and the displacements since the list was built (retired particles, parked,
+    left out), into ``summary``: what ``neighbours.skin_may_close`` takes."""
     buffer = cuda.shared.array(THREADS, float64)
     i = cuda.grid(1)
     speed2 = 0.0
     d0, d1, d2 = 0.0, 0.0, 0.0
+    low0, low1, low2 = -UNREACHED, -UNREACHED, -UNREACHED  # minus the lowest, as the slots
+    high0, high1, high2 = -UNREACHED, -UNREACHED, -UNREACHED
+    fixed = 0.0
     if i < position.shape[0]:
         speed2 = _fluid_speed2_at(velocity, kind, i)
         if kind[i] != REMOVED:
             d0, d1, d2 = _displacement_at(position, reference, period, i)
+            if _moves_at(kind, i):
+                low0, low1, low2 = -d0, -d1, -d2
+                high0, high1, high2 = d0, d1, d2
+            else:
+                fixed = 1.0
     accumulate(buffer, summary, MAX_SPEED2, speed2, False)
     accumulate(buffer, summary, SPEED2_SUM, speed2, True)
     accumulate(buffer, summary, MAX_MOVED2, d0 * d0 + d1 * d1 + d2 * d2, False)
-    for axis, d in enumerate((d0, d1, d2)):  # the box of displacements, for the skin rule
-        accumulate(buffer, summary, MOVED_LOW + axis, -d, False)
-        accumulate(buffer, summary, MOVED_HIGH + axis, d, False)
+    # The box of the moving particles' displacements, for the skin rule.
+    for axis, low in enumerate((low0, low1, low2)):
+        accumulate(buffer, summary, MOVED_LOW + axis, low, False)
+    for axis, high in enumerate((high0, high1, high2)):
+        accumulate(buffer, summary, MOVED_HIGH + axis, high, False)
+    accumulate(buffer, summary, HAS_FIXED, fixed, False)

@@ -16,7 +16,7 @@ import numpy as np
 from numba import cuda
 
 from ..kinds import Kind
-from ..neighbours import Neighbourhood, skin_may_close, spread_of_displacements
+from ..neighbours import Neighbourhood, skin_may_close
 from ..solver.parts import Parts
 from ..solver.step import COLLIDE_AND_COMPRESS, StepPlan
 from ..solver.stepper import StepCounters, restore_stepper_section, stepper_section
@@ -197,10 +197,11 @@ class CudaExplicitMPS:
 
     def _needs_rebuild(self, advance: float) -> bool:
         s = self._summary_host
-        spread = spread_of_displacements(
-            np.sqrt(s[kernels.MAX_MOVED2]), -s[kernels.MOVED_LOW:kernels.MOVED_LOW + 3],
-            s[kernels.MOVED_HIGH:kernels.MOVED_HIGH + 3])
-        return skin_may_close(spread, advance, self.neighbour_list.skin)
+        return skin_may_close(np.sqrt(s[kernels.MAX_MOVED2]),
+                              -s[kernels.MOVED_LOW:kernels.MOVED_LOW + 3],
+                              s[kernels.MOVED_HIGH:kernels.MOVED_HIGH + 3],
+                              bool(s[kernels.HAS_FIXED] > 0.0), advance,
+                              self.neighbour_list.skin)
 
     # --- the step ---------------------------------------------------------------------------
 
