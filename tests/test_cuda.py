@@ -161,6 +161,11 @@ def test_device_neighbour_list_equals_cpu(disordered):
     np.testing.assert_array_equal(start, cpu.start)
     np.testing.assert_array_equal(neighbours, cpu.neighbours)
     assert device.pair_count == cpu.pair_count
+    # The walls' own share of their number density: the same sums in the same order; a
+    # device may fuse a multiply-add where the CPU does not, hence round-off only.
+    assert (cpu.fixed_density > 0).sum() > 50
+    np.testing.assert_allclose(device.fixed_density.copy_to_host(), cpu.fixed_density,
+                               rtol=1e-13, atol=0.0)
 
 
 def test_counting_sort_and_scan():
@@ -285,7 +290,7 @@ def test_wall_rules_on_the_device_match_cpu(disordered, rule):
              "re": kernel.re, "n0": kernel.n0, "limit2": (0.9 * kernel.d0) ** 2,
              "restitution": 0.2, "wall_rule": WALL_RULES[rule], "density": 1000.0,
              "sound_speed": 22.0, "form": MIN_PRESSURE, "along_wall_normals": rule == "normal",
-             "dt": 1e-4, "active": np.ones(n, dtype=np.bool_)}
+             "dt": 1e-4, "active": np.ones(n, dtype=np.bool_), "fixed_density": np.zeros(n)}
     names["neighbourhood"] = neighbourhood_of(names)
 
     def on_cpu(**changed):

@@ -10,6 +10,13 @@ def lists_as_sets(nl):
     return [set(nl.neighbours[nl.start[i]:nl.start[i + 1]].tolist()) for i in range(len(nl.start) - 1)]
 
 
+def unlisted_pairs(close, listed, active, fixed):
+    """The pairs within reach that an active particle's list lacks; two fixed particles'
+    pair is in no list (``NeighbourList.build``)."""
+    return [(i, j) for i in np.flatnonzero(active) for j in close[i] - listed[i]
+            if not (fixed[i] and fixed[j])]
+
+
 @pytest.mark.parametrize("periodic", [(False, False, False), (True, False, False),
                                       (False, True, True), (True, True, True)])
 @pytest.mark.parametrize("size", [(0.1, 0.06, 0.08), (0.1, 0.035, 0.2)])
@@ -49,6 +56,43 @@ def test_slip_walls_come_last():
         assert all(kind[j] != Kind.WALL_SLIP for j in listed[:split - first])
         tails += last - split
     assert 0 < tails < nl.pair_count  # both groups present
+
+
+def test_a_wall_lists_its_moving_neighbours_only():
+    # Built with the moving particles and the kinds, a wall particle's list is its list of
+    # all pairs without the walls, in the same order, and ``fixed_density`` holds the number
+    # density the walls within re give it; a moving particle's list is whole.
+    from oracle import weights
+
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(12)
+    position = rng.uniform(0, 0.1, (700, 3))
+    kind = np.where(position[:, 2] < 0.03, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    kind[position[:, 1] > 0.08] = Kind.WALL_SLIP
+    kind[(kind == Kind.FLUID) & (position[:, 0] < 0.01)] = Kind.INLET
+    fixed = (kind == Kind.WALL_NOSLIP) | (kind == Kind.WALL_SLIP)
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    order = np.argsort(fixed, kind="stable")  # the moving first, as the stepper sorts
+    position, kind, fixed = position[order], kind[order], fixed[order]
+    re = 0.012
+    nl = NeighbourList(domain, re=re, skin=0.003)
+    nl.build(position, kind=kind)
+    whole = [nl.neighbours[nl.start[i]:nl.start[i + 1]].tolist() for i in range(700)]
+    nl.build(position, moving=~fixed, kind=kind)
+    _, _, w = weights(position, domain.period, re)
+    walls_listed = 0
+    for i in range(700):
+        listed = nl.neighbours[nl.start[i]:nl.start[i + 1]].tolist()
+        if not nl.active[i]:
+            assert listed == [] and nl.fixed_density[i] == 0.0
+        elif fixed[i]:
+            assert listed == [j for j in whole[i] if not fixed[j]]
+            # Summed in another order than the oracle's: round-off only.
+            np.testing.assert_allclose(nl.fixed_density[i], w[i, fixed].sum(), rtol=1e-12)
+            walls_listed += 1
+        else:
+            assert listed == whole[i] and nl.fixed_density[i] == 0.0
+    assert walls_listed > 50 and (~nl.active).sum() > 50 and (nl.fixed_density > 0).sum() > 50
 
 
 def test_sorting_keeps_the_pairs():
@@ -118,10 +162,10 @@ def test_a_common_drift_does_not_close_the_skin():
         if nl.needs_rebuild(moved, advance=0.0, kind=kind):
             break
         steps += 1
-        # Every pair now within re must be in the list built at the start; the walls that
-        # got no list must still be out of reach of the fluid.
+        # Every pair now within re (but wall-wall) must be in the list built at the start;
+        # the walls that got no list must still be out of reach of the fluid.
         close = neighbour_sets(moved, domain.period, re)
-        assert all(close[i] <= listed[i] for i in np.flatnonzero(nl.active))
+        assert not unlisted_pairs(close, listed, nl.active, ~fluid)
         assert not any(fluid[list(close[i])].any() for i in np.flatnonzero(~nl.active))
     assert steps > 1.8 * 0.5 * skin / step[0]  # the plain rule stops after skin / (2 * 2e-5)
 
@@ -158,7 +202,7 @@ def test_a_fixed_particle_does_not_advance():
             later = moved.copy()
             later[fluid] += ahead
             close = neighbour_sets(later, domain.period, re)
-            assert all(close[i] <= listed[i] for i in np.flatnonzero(nl.active))
+            assert not unlisted_pairs(close, listed, nl.active, ~fluid)
             assert not any(fluid[list(close[i])].any() for i in np.flatnonzero(~nl.active))
     # Kept until drift + a ~ skin: (skin - a) / drift = 125 steps, less the jitter's 3 %;
     # the rule drift + 2 a stops after 100.

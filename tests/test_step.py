@@ -144,3 +144,24 @@ def test_textbook_wall_rules_make_a_slip_plate_rough():
     # pressure ripples and oblique collisions change the layer next to the plate.
     u_near, _ = plug_flow_after("slip", {"wall_collision": "pair", "wall_pressure": "pair"})
     assert abs(u_near - 0.1) > 1e-4
+
+
+def test_the_schedule_shares_a_mixed_set_fairly():
+    # Long rows (cost 77) then short ones (16), two to one, as the listed particles are: in
+    # set order the first of two equal parts carries 68 % of the work. Scheduled, each of 2,
+    # 3 or 4 equal parts carries its share, give or take two long blocks swapped for short
+    # ones (0.6 % of the work of 90 000 rows), which a part of whole blocks cannot avoid.
+    from debrismps.solver.drivers import SCHEDULE_BLOCK, schedule
+    for size in (4500, 90000):
+        targets = np.arange(10, 10 + size)
+        cost = np.where(targets < 10 + 2 * size // 3, 77.0, 16.0)
+        order = schedule(targets)
+        assert sorted(order.tolist()) == targets.tolist()
+        # Consecutive in memory within a block: fewer jumps than blocks.
+        assert np.count_nonzero(np.diff(order) != 1) < -(-size // SCHEDULE_BLOCK)
+    work = cost[order - 10]
+    assert cost[:size // 2].sum() / cost.sum() > 0.65
+    swap = 2 * (77.0 - 16.0) * SCHEDULE_BLOCK / cost.sum()
+    for parts in (2, 3, 4):
+        shares = [w.sum() / work.sum() for w in np.array_split(work, parts)]
+        np.testing.assert_allclose(shares, 1.0 / parts, atol=swap, rtol=0.0)

@@ -13,14 +13,16 @@ branch and vectorises.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
 
 from .domain import Domain
-from .kinds import FLUID, INLET, REMOVED, WALL_SLIP
-from .operators.pair import rint, wrap
+from .kinds import REMOVED, WALL_NOSLIP, WALL_SLIP
+from .operators.kernel import weight
+from .operators.pair import pair_vector, rint, wrap
 
 
 @dataclass(frozen=True)
@@ -250,10 +252,10 @@ def displacement2_at(position, reference, period, i):
 
 
 @njit(inline="always", cache=True)
-def moves_at(kind, i):
-    """Whether particle i moves: fluid, or inlet (carried at the inflow velocity). The others,
-    walls, keep their place for the whole run."""
-    return kind[i] == FLUID or kind[i] == INLET
+def is_fixed_at(kind, i):
+    """Whether particle i is fixed: a wall particle, which keeps its place for the whole run.
+    The others move (fluid; inlet, carried at the inflow velocity; retired, parked)."""
+    return kind[i] == WALL_NOSLIP or kind[i] == WALL_SLIP
 
 
 # The box of the moving particles' displacements starts empty: each bound at -UNREACHED. A
@@ -265,7 +267,7 @@ UNREACHED = 1e300
 def _chunk_extents(position, reference, period, kind):
     """Per chunk of particles, over the displacements d_i since ``reference`` was taken: the
     largest |d_i|^2 (at least 0); -lowest and highest d_i per axis over the moving particles
-    (``moves_at``; -UNREACHED if the chunk has none); 1 if the chunk holds a fixed particle,
+    (not ``is_fixed_at``; -UNREACHED if the chunk has none); 1 if the chunk holds a fixed particle,
     else 0. Removed particles, parked far from all the others until the next rebuild, do not
     count."""
     n = position.shape[0]
@@ -281,15 +283,15 @@ def _chunk_extents(position, reference, period, kind):
             if kind[i] != REMOVED:
                 d0, d1, d2 = displacement_at(position, reference, period, i)
                 extent[c, 0] = max(extent[c, 0], d0 * d0 + d1 * d1 + d2 * d2)
-                if moves_at(kind, i):
+                if is_fixed_at(kind, i):
+                    extent[c, 7] = 1.0
+                else:
                     extent[c, 1] = max(extent[c, 1], -d0)
                     extent[c, 2] = max(extent[c, 2], -d1)
                     extent[c, 3] = max(extent[c, 3], -d2)
                     extent[c, 4] = max(extent[c, 4], d0)
                     extent[c, 5] = max(extent[c, 5], d1)
                     extent[c, 6] = max(extent[c, 6], d2)
-                else:
-                    extent[c, 7] = 1.0
     return extent
 
 
@@ -333,6 +335,48 @@ def skin_may_close(moved: float, lower, upper, fixed: bool, advance: float,
     """
     spread = spread_of_displacements(moved, lower, upper)
     return (2.0 * (spread + advance) >= skin) or (fixed and moved + advance >= skin)
+
+
+@njit(inline="always", fastmath=True, cache=True)
+def fixed_part_at(position, kind, start, neighbours, re, period, i):
+    """For particle i's listed neighbours: the number density its fixed ones give it (0 if
+    i moves) and how many of them its list keeps (``keep_in_row``)."""
+    density = 0.0
+    kept = 0
+    fixed_row = is_fixed_at(kind, i)
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        _, _, _, r2 = pair_vector(position, i, j, period)
+        dropped = fixed_row and is_fixed_at(kind, j)
+        density += weight(math.sqrt(r2), re) if dropped else 0.0
+        kept += 0 if dropped else 1
+    return density, kept
+
+
+@njit(inline="always", cache=True)
+def keep_in_row(kind, start, neighbours, kept_start, kept, i):
+    """Copy particle i's list into ``kept[kept_start[i]:]``, in order, leaving out the fixed
+    neighbours of a fixed particle."""
+    slot = kept_start[i]
+    fixed_row = is_fixed_at(kind, i)
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        if not (fixed_row and is_fixed_at(kind, j)):
+            kept[slot] = j
+            slot += 1
+
+
+@njit(parallel=True, fastmath=True, cache=True)
+def _fixed_parts(position, kind, start, neighbours, re, period, first, fixed_density, kept):
+    for i in prange(first, kind.shape[0]):
+        fixed_density[i], kept[i] = fixed_part_at(position, kind, start, neighbours, re,
+                                                  period, i)
+
+
+@njit(parallel=True, cache=True)
+def _keep_in_rows(kind, start, neighbours, kept_start, kept, first):
+    for i in prange(first, kind.shape[0]):
+        keep_in_row(kind, start, neighbours, kept_start, kept, i)
 
 
 _NO_LIST = np.zeros(0, dtype=np.int32)
@@ -402,6 +446,8 @@ class NeighbourList(ListGeometry):
         super().__init__(domain, re, skin)
         self.start = np.zeros(1, dtype=np.int64)
         self.neighbours = np.zeros(0, dtype=np.int32)
+        self.fixed_density = np.zeros(0)
+        self._written = 0  # entries of the last build before the fixed pairs were left out
         self.reference = np.zeros((0, 3))
         self.builds = 0
 
@@ -430,7 +476,9 @@ class NeighbourList(ListGeometry):
         a moving particle get a list: a fixed particle farther away cannot come within ``re``
         of anything before the next rebuild, so it takes part in no sum (``self.active``).
         With the particles' ``kind``, free-slip wall particles come last in every list, as
-        the kernels that treat them apart need (the module docstring).
+        the kernels that treat them apart need (the module docstring). With both, a fixed
+        particle's list holds its moving neighbours only, and ``fixed_density`` the part of
+        its number density that the fixed ones give (``_without_fixed_pairs``).
         """
         g = self.grid
         n = position.shape[0]
@@ -445,7 +493,7 @@ class NeighbourList(ListGeometry):
         if kind is None:
             kind = np.zeros(n, dtype=np.int8)  # no slip walls: lists in search order
         found = np.zeros(n, dtype=np.int64)
-        lists = _ListWriter(int(1.1 * self.neighbours.size) + 1)
+        lists = _ListWriter(int(1.1 * self._written) + 1)
         if moving is None:
             active = np.ones(n, dtype=np.bool_)
             _fill(grid, np.arange(n), FILL, np.zeros(0, dtype=np.uint8), kind, found, lists)
@@ -465,10 +513,31 @@ class NeighbourList(ListGeometry):
         start = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(found, out=start[1:])
         neighbours = lists.written()
+        self._written = neighbours.size
+        self.fixed_density = np.zeros(n)
+        if moving is not None:
+            start, neighbours = self._without_fixed_pairs(position, kind, start, neighbours,
+                                                          leading)
         self.start, self.neighbours = start, neighbours
         self.active = active
         self.reference = position.copy()
         self.builds += 1
+
+    def _without_fixed_pairs(self, position, kind, start, neighbours, first: int) -> tuple:
+        """The lists with the fixed neighbours of each fixed particle left out, their share of
+        its number density summed into ``fixed_density`` instead: neither moves, so it stays
+        as it is until the next build (rows before ``first`` are of moving particles)."""
+        n = kind.shape[0]
+        kept = np.empty(n, dtype=np.int64)
+        kept[:first] = np.diff(start[:first + 1])
+        _fixed_parts(position, kind, start, neighbours, self.re, self.period, first,
+                     self.fixed_density, kept)
+        kept_start = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(kept, out=kept_start[1:])
+        kept_neighbours = np.empty(int(kept_start[-1]), dtype=np.int32)
+        kept_neighbours[:start[first]] = neighbours[:start[first]]
+        _keep_in_rows(kind, start, neighbours, kept_start, kept_neighbours, first)
+        return kept_start, kept_neighbours
 
     def needs_rebuild(self, position: np.ndarray, advance: float,
                       kind: np.ndarray | None = None) -> bool:

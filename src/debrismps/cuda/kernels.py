@@ -12,7 +12,7 @@ from __future__ import annotations
 from numba import cuda, float64
 
 from ..kinds import REMOVED
-from ..neighbours import UNREACHED, displacement_at, moves_at
+from ..neighbours import UNREACHED, displacement_at, is_fixed_at
 from ..solver.passes import fluid_speed2_at
 from .device import SIMULATED, THREADS, shared
 
@@ -27,7 +27,7 @@ PASS_SLOTS = 10
 
 _fluid_speed2_at = shared(fluid_speed2_at)
 _displacement_at = shared(displacement_at)
-_moves_at = shared(moves_at)
+_is_fixed_at = shared(is_fixed_at)
 
 
 @cuda.jit(device=True)
@@ -92,11 +92,11 @@ def measure(position, reference, velocity, kind, period, summary):
         speed2 = _fluid_speed2_at(velocity, kind, i)
         if kind[i] != REMOVED:
             d0, d1, d2 = _displacement_at(position, reference, period, i)
-            if _moves_at(kind, i):
+            if _is_fixed_at(kind, i):
+                fixed = 1.0
+            else:
                 low0, low1, low2 = -d0, -d1, -d2
                 high0, high1, high2 = d0, d1, d2
-            else:
-                fixed = 1.0
     accumulate(buffer, summary, MAX_SPEED2, speed2, False)
     accumulate(buffer, summary, SPEED2_SUM, speed2, True)
     accumulate(buffer, summary, MAX_MOVED2, d0 * d0 + d1 * d1 + d2 * d2, False)

@@ -11,9 +11,13 @@ so the list holds the same pairs, in the same order, as the CPU's. One build:
 3. prefix sum of the counts: ``start`` (compressed rows, as on the CPU);
 4. fill pass into a scratch list with one spare slot per particle (the search writes one
    candidate past the last neighbour), then a copy into the packed list, free-slip wall
-   particles last in each list (``pack_slip_last``, as the CPU's fill).
+   particles last in each list (``pack_slip_last``, as the CPU's fill);
+5. each fixed particle's fixed neighbours left out and their share of its number density
+   summed (``fixed_part_at``), a prefix sum of the counts kept, and the kept lists copied
+   (``keep_in_row``), as the CPU's ``_without_fixed_pairs``.
 
-The host reads back one number per build, the pair count, to size the list.
+The host reads back two numbers per build, the pair counts before and after step 5, to size
+the lists.
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ from numba import cuda
 
 from ..domain import Domain
 from ..kinds import FLUID, INLET, REMOVED
-from ..neighbours import (COUNT, FILL, MARK, ListGeometry, cell_of, pack_slip_last,
-                          scan_cells_at)
+from ..neighbours import (COUNT, FILL, MARK, ListGeometry, cell_of, fixed_part_at,
+                          keep_in_row, pack_slip_last, scan_cells_at)
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill
@@ -32,6 +36,8 @@ from .sort import CountingSort, fill
 _cell_of = shared(cell_of)
 _scan_cells_at = shared(scan_cells_at)
 _pack_slip_last = shared(pack_slip_last)
+_fixed_part_at = shared(fixed_part_at)
+_keep_in_row = shared(keep_in_row)
 
 
 @cuda.jit
@@ -102,6 +108,21 @@ def _pack(kind, start, scratch, neighbours):
 
 
 @cuda.jit
+def _fixed_parts(position, kind, start, neighbours, re, period, fixed_density, kept):
+    i = cuda.grid(1)
+    if i < kind.shape[0]:
+        fixed_density[i], kept[i] = _fixed_part_at(position, kind, start, neighbours, re,
+                                                   period, i)
+
+
+@cuda.jit
+def _keep_in_rows(kind, start, neighbours, kept_start, kept):
+    i = cuda.grid(1)
+    if i < kind.shape[0]:
+        _keep_in_row(kind, start, neighbours, kept_start, kept, i)
+
+
+@cuda.jit
 def _copy_rows(source, target):
     i = cuda.grid(1)
     if i < source.shape[0]:
@@ -128,6 +149,7 @@ class DeviceNeighbourList(ListGeometry):
         self._no_marks = cuda.device_array(1, np.uint8)
         self._size = -1
         self.neighbours = cuda.device_array(0, np.int32)
+        self._full = cuda.device_array(0, np.int32)  # the lists before the fixed pairs go
         self._scratch = cuda.device_array(0, np.int32)
         self._host: tuple | None = None
 
@@ -138,6 +160,8 @@ class DeviceNeighbourList(ListGeometry):
         self.reached = cuda.device_array(n, np.uint8)
         self.active = cuda.device_array(n, np.uint8)
         self.start = cuda.device_array(n + 1, np.int64)
+        self.full_start = cuda.device_array(n + 1, np.int64)
+        self.fixed_density = cuda.device_array(n)
         self.reference = cuda.device_array((n, 3))
         self._size = n
 
@@ -159,18 +183,28 @@ class DeviceNeighbourList(ListGeometry):
         fill_zero(self.reached)
         _count_moving[grid, threads](*search, self.reached, self.count)
         _count_fixed[grid, threads](*search, self.reached, self.count, self.active)
-        self._scan(self.count, n, self.start)
-        pairs = int(self.start[n:].copy_to_host()[0])  # the one read-back of a build
-        if self.neighbours.shape[0] < pairs:
-            self.neighbours = cuda.device_array(int(pairs * 1.2) + 1, np.int32)
+        full_start = self.full_start
+        self._scan(self.count, n, full_start)
+        pairs = int(full_start[n:].copy_to_host()[0])  # read back to size the list
+        if self._full.shape[0] < pairs:
+            self._full = cuda.device_array(int(pairs * 1.2) + 1, np.int32)
         if self._scratch.shape[0] < pairs + n:
             self._scratch = cuda.device_array(int((pairs + n) * 1.2) + 1, np.int32)
         _fill[grid, threads](position, self.cell, cell_start, by_cell, self.cell_position, shape,
                              offsets, offset_count, self._period, self.cutoff * self.cutoff,
-                             self.start, self.active, self._no_marks, self._scratch)
-        _pack[grid, threads](kind, self.start, self._scratch, self.neighbours)
+                             full_start, self.active, self._no_marks, self._scratch)
+        _pack[grid, threads](kind, full_start, self._scratch, self._full)
+        # A fixed particle keeps its moving neighbours; the fixed ones give a number density
+        # that stays as it is until the next build (``NeighbourList._without_fixed_pairs``).
+        _fixed_parts[grid, threads](position, kind, full_start, self._full, self.re,
+                                    self._period, self.fixed_density, self.count)
+        self._scan(self.count, n, self.start)
+        kept = int(self.start[n:].copy_to_host()[0])  # and the pairs kept
+        if self.neighbours.shape[0] < kept:
+            self.neighbours = cuda.device_array(int(kept * 1.2) + 1, np.int32)
+        _keep_in_rows[grid, threads](kind, full_start, self._full, self.start, self.neighbours)
         _copy_rows[grid, threads](position, self.reference)
-        self.pair_count = pairs
+        self.pair_count = kept
         self.builds += 1
         self._host = None
 

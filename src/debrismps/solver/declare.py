@@ -25,7 +25,8 @@ import numpy as np
 STEP_NAMES = (
     "position", "velocity", "kind", "normal", "number_density", "pressure", "acceleration",
     "position_work", "velocity_work", "active",
-    "start", "neighbours", "period", "re", "n0", "lam", "d0", "neighbourhood",
+    "start", "neighbours", "fixed_density", "period", "re", "n0", "lam", "d0",
+    "neighbourhood",
     "density", "sound_speed", "restitution", "wall_rule", "limit2", "form",
     "along_wall_normals", "body_force", "dt",
 )

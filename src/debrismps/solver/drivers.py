@@ -90,6 +90,34 @@ def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = 
                  for v, op in zip(values, p.reduce))
 
 
+# Targets are shared among the threads in blocks of this many, consecutive in memory.
+SCHEDULE_BLOCK = 256
+
+
+def schedule(targets: np.ndarray) -> np.ndarray:
+    """The order in which a pass visits ``targets``: the same indices, in blocks of
+    ``SCHEDULE_BLOCK``, the blocks taken in bit-reversed order (0, 8, 4, 12, 2, ... of 16).
+
+    numba shares a parallel loop among its threads in equal, contiguous parts. A set such as
+    the listed particles holds the fluid first (lists of about 77 neighbours at re + skin =
+    2.7 d0) and then the walls (their moving neighbours only, about 16): in set order one
+    of two threads got most of the fluid, and the pass took the time of two thirds of the
+    work, not a half. In bit-reversed order every contiguous part of the blocks samples the
+    whole set evenly, for any number of threads. The rules read one set of arrays and write
+    another, so the order changes no result.
+    """
+    blocks = -(-targets.size // SCHEDULE_BLOCK)
+    if blocks < 2:
+        return targets
+    bits = int(blocks - 1).bit_length()
+    index = np.arange(blocks)
+    reversed_index = np.zeros(blocks, dtype=np.int64)
+    for k in range(bits):
+        reversed_index |= ((index >> k) & 1) << (bits - 1 - k)
+    return np.concatenate([targets[b * SCHEDULE_BLOCK:(b + 1) * SCHEDULE_BLOCK]
+                           for b in np.argsort(reversed_index)])
+
+
 def find_set(particle_set: ParticleSet, names: dict) -> np.ndarray:
     """The indices of the particles in ``particle_set``."""
     s = particle_set

@@ -41,17 +41,20 @@ def predict_at(position, velocity, kind, acceleration, body_force, dt, position_
 
 
 @njit(fastmath=True, cache=True)  # called, not inlined: the parallel loop compiles faster
-def collide_and_compress_at(neighbourhood, velocity, n0, limit2, restitution, wall_rule,
-                            density, sound_speed, velocity_out, number_density, pressure, i):
+def collide_and_compress_at(neighbourhood, fixed_density, velocity, n0, limit2, restitution,
+                            wall_rule, density, sound_speed, velocity_out, number_density,
+                            pressure, i):
     """Steps 4-5 for particle i: its velocity after the collisions at x* (if it is fluid),
-    its number density and pressure at x*; returns how many collisions changed it.
+    its number density and pressure at x*; returns how many collisions changed it. A wall
+    particle's list holds its moving neighbours only: ``fixed_density`` has the rest of its
+    number density (``NeighbourList.build``).
 
     The density loop also finds the nearest neighbour; only a fluid particle with one
     closer than the collision distance (a few in ten thousand) runs the collision loop.
     Kept apart, the density loop vectorises (``operators.pair``).
     """
     position, kind, normal, start, neighbours, re, period = neighbourhood
-    total = 0.0
+    total = fixed_density[i]
     nearest2 = limit2
     for k in range(start[i], start[i + 1]):
         _, _, _, r2 = pair_vector(position, i, neighbours[k], period)

@@ -43,8 +43,8 @@ PREDICT = ParticlePass(
     swap=("position", "velocity"))
 COLLIDE_AND_COMPRESS = ParticlePass(
     "collide_and_compress", collide_and_compress_at, "listed",
-    ("neighbourhood", "velocity", "n0", "limit2", "restitution", "wall_rule", "density",
-     "sound_speed", "velocity_work", "number_density", "pressure"),
+    ("neighbourhood", "fixed_density", "velocity", "n0", "limit2", "restitution", "wall_rule",
+     "density", "sound_speed", "velocity_work", "number_density", "pressure"),
     reduce=("sum",), keep=(("velocity", "velocity_work"),), swap=("velocity",))
 CORRECT = ParticlePass(
     "correct", correct_at, "fluid",
@@ -122,8 +122,8 @@ class StepPlan:
         nl = neighbour_list
         names = dict(fields)
         names.update(self._fixed)
-        names.update(active=nl.active, start=nl.start, neighbours=nl.neighbours, period=period,
-                     body_force=body_force, dt=dt)
+        names.update(active=nl.active, start=nl.start, neighbours=nl.neighbours,
+                     fixed_density=nl.fixed_density, period=period, body_force=body_force, dt=dt)
         names["neighbourhood"] = neighbourhood_of(names)
         if owner is not None:
             names.update(self.constants[owner])

@@ -17,7 +17,7 @@ import numpy as np
 from ..kinds import Kind
 from ..neighbours import Neighbourhood, NeighbourList
 from ..state import ParticleState
-from .drivers import find_set, run_pass
+from .drivers import find_set, run_pass, schedule
 from .parts import Parts
 from .passes import fluid_speed_stats
 from .step import COLLIDE_AND_COMPRESS, PHASES, StepPlan
@@ -99,6 +99,7 @@ class ExplicitMPS:
 
     def _find_sets(self) -> None:
         self._sets = {s.name: find_set(s, self._names(owner)) for s, owner in self.plan.sets}
+        self._schedules = {name: schedule(targets) for name, targets in self._sets.items()}
 
     @property
     def fluid(self) -> np.ndarray:
@@ -125,7 +126,7 @@ class ExplicitMPS:
                                self.body_force, self._dt, self._fields, override)
 
     def _run(self, step_pass, owner, swap: bool = True, **override) -> tuple:
-        over = None if step_pass.over == "all" else self._sets[step_pass.over]
+        over = None if step_pass.over == "all" else self._schedules[step_pass.over]
         values = run_pass(step_pass, self._names(owner, **override), over)
         if swap:
             for name in step_pass.swap:
