@@ -264,13 +264,13 @@ UNREACHED = 1e300
 
 
 @njit(parallel=True, fastmath=True, cache=True)
-def _chunk_extents(position, reference, period, kind):
-    """Per chunk of particles, over the displacements d_i since ``reference`` was taken: the
-    largest |d_i|^2 (at least 0); -lowest and highest d_i per axis over the moving particles
-    (not ``is_fixed_at``; -UNREACHED if the chunk has none); 1 if the chunk holds a fixed particle,
-    else 0. Removed particles, parked far from all the others until the next rebuild, do not
-    count."""
-    n = position.shape[0]
+def _chunk_extents(position, reference, period, kind, targets):
+    """Per chunk of the particles ``targets``, over the displacements d_i since ``reference``
+    was taken: the largest |d_i|^2 (at least 0); -lowest and highest d_i per axis over the
+    moving ones (not ``is_fixed_at``; -UNREACHED if the chunk has none); 1 if the chunk holds
+    a fixed particle, else 0. Removed particles, parked far from all the others until the
+    next rebuild, do not count."""
+    n = targets.shape[0]
     chunks = (n + CHUNK - 1) // CHUNK
     # Filled in the loop: an array expression here would compile as a parallel loop of its own.
     extent = np.empty((chunks, 8))
@@ -279,7 +279,8 @@ def _chunk_extents(position, reference, period, kind):
         for k in range(1, 7):
             extent[c, k] = -UNREACHED
         extent[c, 7] = 0.0
-        for i in range(c * CHUNK, min((c + 1) * CHUNK, n)):
+        for t in range(c * CHUNK, min((c + 1) * CHUNK, n)):
+            i = targets[t]
             if kind[i] != REMOVED:
                 d0, d1, d2 = displacement_at(position, reference, period, i)
                 extent[c, 0] = max(extent[c, 0], d0 * d0 + d1 * d1 + d2 * d2)
@@ -295,11 +296,12 @@ def _chunk_extents(position, reference, period, kind):
     return extent
 
 
-def displacement_extent(position, reference, period, kind):
+def displacement_extent(position, reference, period, kind, targets):
     """(largest |d_i|, lowest d_i per axis and highest d_i per axis over the moving
-    particles, whether any particle is fixed) over the displacements d_i since ``reference``
-    was taken (``_chunk_extents``)."""
-    top = _chunk_extents(position, reference, period, kind).max(axis=0, initial=-UNREACHED)
+    particles, whether any particle is fixed) over the displacements d_i of the particles
+    ``targets`` since ``reference`` was taken (``_chunk_extents``)."""
+    top = _chunk_extents(position, reference, period, kind, targets).max(axis=0,
+                                                                          initial=-UNREACHED)
     return np.sqrt(max(top[0], 0.0)), -top[1:4], top[4:7], bool(top[7] > 0.0)
 
 
@@ -448,6 +450,8 @@ class NeighbourList(ListGeometry):
         self.neighbours = np.zeros(0, dtype=np.int32)
         self.fixed_density = np.zeros(0)
         self._written = 0  # entries of the last build before the fixed pairs were left out
+        self._watched = np.zeros(0, dtype=np.int64)
+        self._fixed_present = False
         self.reference = np.zeros((0, 3))
         self.builds = 0
 
@@ -520,6 +524,9 @@ class NeighbourList(ListGeometry):
                                                           leading)
         self.start, self.neighbours = start, neighbours
         self.active = active
+        # The skin test looks at the moving particles only: a fixed one has not moved.
+        self._watched = np.arange(n) if moving is None else np.flatnonzero(moving)
+        self._fixed_present = moving is not None and not moving.all()
         self.reference = position.copy()
         self.builds += 1
 
@@ -550,5 +557,7 @@ class NeighbourList(ListGeometry):
             return True
         if kind is None:
             kind = np.zeros(position.shape[0], dtype=np.int8)
-        extent = displacement_extent(position, self.reference, self.period, kind)
-        return skin_may_close(*extent, advance, self.skin)
+        moved, lower, upper, fixed = displacement_extent(position, self.reference, self.period,
+                                                         kind, self._watched)
+        return skin_may_close(moved, lower, upper, fixed or self._fixed_present, advance,
+                              self.skin)

@@ -72,10 +72,12 @@ def set_driver(rule, args: tuple):
     return load(source, "cpu_set").drive
 
 
-def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = None) -> tuple:
+def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = None,
+             kept_rows: np.ndarray | None = None) -> tuple:
     """Run ``step_pass`` with its arguments taken from ``names``: over every particle, or over
     ``targets`` (the indices of its set); the particles it does not visit keep their input
-    rows. Returns what it reduced."""
+    rows, copied before the pass: all of them, or only ``kept_rows`` where the caller knows
+    that the others' output rows hold their input already. Returns what it reduced."""
     p = step_pass
     args = tuple(names[a] for a in p.args)
     drive = pass_driver(p.rule, p.over == "all", p.args, p.reduce)
@@ -84,7 +86,10 @@ def run_pass(step_pass: ParticlePass, names: dict, targets: np.ndarray | None = 
         values = drive(n, *args)
     else:
         for source, target in p.keep:
-            np.copyto(names[target], names[source])
+            if kept_rows is None:
+                np.copyto(names[target], names[source])
+            else:
+                names[target][kept_rows] = names[source][kept_rows]
         values = drive(targets, *args)
     return tuple(float(v.sum()) if op == "sum" else float(v.max(initial=0.0))
                  for v, op in zip(values, p.reduce))

@@ -21,8 +21,9 @@ from ..physics.equation_of_state import pressure_from_number_density
 def predict_at(position, velocity, kind, acceleration, body_force, dt, position_out,
                velocity_out, i):
     """Steps 2-3 for particle i: u* = u + dt (a + g), x* = x + dt u* if it is fluid; an inlet
-    particle moves at its prescribed velocity; a wall particle stays. The acceleration is
-    used up: it is left zero for the next step's law to add into."""
+    particle moves at its prescribed velocity; a retired one stays where it was parked. The
+    acceleration is used up: it is left zero for the next step's law to add into. The pass
+    does not visit the walls, which keep their rows (``PREDICT``'s ``keep``)."""
     if kind[i] == FLUID:
         for a in range(3):
             u = velocity[i, a] + dt * (acceleration[i, a] + body_force[a])

@@ -14,6 +14,7 @@ from __future__ import annotations
 from numba import njit
 
 from ..kinds import FLUID
+from ..neighbours import is_fixed_at
 from ..operators.gradient import GRADIENT_FORMS
 from ..physics.pressure_gradient import correct_at
 from .declare import STEP_NAMES, ParticlePass, ParticleSet, neighbourhood_of
@@ -28,18 +29,26 @@ def is_fluid_at(kind, i):
 
 
 @njit(inline="always", cache=True)
+def is_mobile_at(kind, i):
+    """Whether particle i may move: anything but a wall (``neighbours.is_fixed_at``)."""
+    return not is_fixed_at(kind, i)
+
+
+@njit(inline="always", cache=True)
 def is_listed_at(active, i):
     """Whether particle i has a neighbour list row (is within reach of the flow)."""
     return active[i]
 
 
 FLUID_SET = ParticleSet("fluid", is_fluid_at, ("kind",))
+MOBILE_SET = ParticleSet("mobile", is_mobile_at, ("kind",))
 LISTED_SET = ParticleSet("listed", is_listed_at, ("active",))
 
 PREDICT = ParticlePass(
-    "predict", predict_at, "all",
+    "predict", predict_at, "mobile",
     ("position", "velocity", "kind", "acceleration", "body_force", "dt", "position_work",
      "velocity_work"),
+    keep=(("position", "position_work"), ("velocity", "velocity_work")),
     swap=("position", "velocity"))
 COLLIDE_AND_COMPRESS = ParticlePass(
     "collide_and_compress", collide_and_compress_at, "listed",
@@ -65,7 +74,8 @@ def step_passes(law, boundaries) -> tuple:
 
 def particle_sets(law, boundaries) -> tuple:
     """(set, owner) for the step's own sets and those the plug-ins declare."""
-    return ((FLUID_SET, None), (LISTED_SET, None), *((s, law) for s in law.sets),
+    return ((FLUID_SET, None), (MOBILE_SET, None), (LISTED_SET, None),
+            *((s, law) for s in law.sets),
             *((s, b) for b in boundaries for s in b.sets))
 
 

@@ -65,9 +65,15 @@ class ExplicitMPS:
     # --- bookkeeping ------------------------------------------------------------------------
 
     def _allocate(self) -> None:
-        """Work arrays, and the plug-ins' fields (zero) for the particles as now ordered."""
+        """Work arrays, and the plug-ins' fields (zero) for the particles as now ordered.
+
+        The work arrays start as copies of the fields, and no pass changes a wall particle's
+        row, so both buffers hold the walls' rows until the next build: a pass over a set
+        copies the rows it keeps only for the mobile particles outside the set
+        (``_find_sets``), not the hundred thousand walls of a flume."""
         n = self.state.size
-        self._work = {"position": np.empty((n, 3)), "velocity": np.empty((n, 3))}
+        self._work = {"position": self.state.position.copy(),
+                      "velocity": self.state.velocity.copy()}
         self._acceleration = np.zeros((n, 3))
         self._fields = {owner: {f.name: np.zeros(n, dtype=f.dtype) for f in owner.fields}
                         for owner in self.plan.owners}
@@ -100,6 +106,12 @@ class ExplicitMPS:
     def _find_sets(self) -> None:
         self._sets = {s.name: find_set(s, self._names(owner)) for s, owner in self.plan.sets}
         self._schedules = {name: schedule(targets) for name, targets in self._sets.items()}
+        mobile = self._sets["mobile"]
+        self._kept_rows = {}
+        for name, targets in self._sets.items():
+            inside = np.zeros(self.state.size, dtype=np.bool_)
+            inside[targets] = True
+            self._kept_rows[name] = mobile[~inside[mobile]]
 
     @property
     def fluid(self) -> np.ndarray:
@@ -126,8 +138,11 @@ class ExplicitMPS:
                                self.body_force, self._dt, self._fields, override)
 
     def _run(self, step_pass, owner, swap: bool = True, **override) -> tuple:
-        over = None if step_pass.over == "all" else self._schedules[step_pass.over]
-        values = run_pass(step_pass, self._names(owner, **override), over)
+        if step_pass.over == "all":
+            values = run_pass(step_pass, self._names(owner, **override))
+        else:
+            values = run_pass(step_pass, self._names(owner, **override),
+                              self._schedules[step_pass.over], self._kept_rows[step_pass.over])
         if swap:
             for name in step_pass.swap:
                 work = self._work[name]
