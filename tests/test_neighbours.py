@@ -138,22 +138,27 @@ def test_rebuild_when_skin_may_be_closed():
     assert nl.needs_rebuild(moved, advance=0.0)  # 0.0041 > skin
 
 
+def fluid_over_walls(seed):
+    """800 random particles, the lowest fifth no-slip walls, periodic along x, listed with
+    re = 12 mm and a 3 mm skin: (rng, position, fluid, kind, domain, list, lists as sets)."""
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(seed)
+    position = rng.uniform(0, 0.1, (800, 3))
+    kind = np.where(position[:, 2] < 0.02, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    fluid = kind == Kind.FLUID
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    nl = NeighbourList(domain, re=0.012, skin=0.003)
+    nl.build(position, moving=fluid, kind=kind)
+    return rng, position, fluid, kind, domain, nl, lists_as_sets(nl)
+
+
 def test_a_common_drift_does_not_close_the_skin():
     # Fluid drifting as a whole past fixed walls: every particle lies within half the drift
     # of the mean displacement, so the list lasts about twice as long as the rule "twice
     # the largest displacement" allows, and it still holds every pair within re.
     from oracle import neighbour_sets
-
-    from debrismps.kinds import Kind
-    rng = np.random.default_rng(8)
-    position = rng.uniform(0, 0.1, (800, 3))
-    kind = np.where(position[:, 2] < 0.02, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
-    fluid = kind == Kind.FLUID
-    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
-    re, skin = 0.012, 0.003
-    nl = NeighbourList(domain, re=re, skin=skin)
-    nl.build(position, moving=fluid, kind=kind)
-    listed = lists_as_sets(nl)
+    rng, position, fluid, kind, domain, nl, listed = fluid_over_walls(8)
+    re, skin = nl.re, nl.skin
     moved = position.copy()
     step = np.array([2e-5, 0.0, 0.0])  # a drift, plus a jitter of up to 3 % of it per step
     steps = 0
@@ -177,18 +182,9 @@ def test_a_fixed_particle_does_not_advance():
     # particle advance). At each step it keeps, every pair within re stays listed with the
     # fluid moved a farther, along the drift or in any direction.
     from oracle import neighbour_sets
-
-    from debrismps.kinds import Kind
-    rng = np.random.default_rng(9)
-    position = rng.uniform(0, 0.1, (800, 3))
-    kind = np.where(position[:, 2] < 0.02, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
-    fluid = kind == Kind.FLUID
-    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
-    re, skin, drift = 0.012, 0.003, 2e-5
+    rng, position, fluid, kind, domain, nl, listed = fluid_over_walls(9)
+    re, skin, drift = nl.re, nl.skin, 2e-5
     advance = 25 * drift
-    nl = NeighbourList(domain, re=re, skin=skin)
-    nl.build(position, moving=fluid, kind=kind)
-    listed = lists_as_sets(nl)
     moved = position.copy()
     steps = 0
     while True:
