@@ -58,22 +58,29 @@ def test_slip_walls_come_last():
     assert 0 < tails < nl.pair_count  # both groups present
 
 
+def _fluid_inlets_and_walls(n, seed):
+    """``n`` random particles in a 10 cm box, periodic along x: no-slip walls below 3 cm,
+    slip walls beyond y = 8 cm, inlets at x < 1 cm, fluid elsewhere; the moving ones first,
+    as the stepper sorts them. Returns position, kind, fixed and the domain."""
+    from debrismps.kinds import Kind
+    rng = np.random.default_rng(seed)
+    position = rng.uniform(0, 0.1, (n, 3))
+    kind = np.where(position[:, 2] < 0.03, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    kind[position[:, 1] > 0.08] = Kind.WALL_SLIP
+    kind[(kind == Kind.FLUID) & (position[:, 0] < 0.01)] = Kind.INLET
+    fixed = (kind == Kind.WALL_NOSLIP) | (kind == Kind.WALL_SLIP)
+    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
+    order = np.argsort(fixed, kind="stable")
+    return position[order], kind[order], fixed[order], domain
+
+
 def test_a_wall_lists_its_moving_neighbours_only():
     # Built with the moving particles and the kinds, a wall particle's list is its list of
     # all pairs without the walls, in the same order, and ``fixed_density`` holds the number
     # density the walls within re give it; a moving particle's list is whole.
     from oracle import weights
 
-    from debrismps.kinds import Kind
-    rng = np.random.default_rng(12)
-    position = rng.uniform(0, 0.1, (700, 3))
-    kind = np.where(position[:, 2] < 0.03, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
-    kind[position[:, 1] > 0.08] = Kind.WALL_SLIP
-    kind[(kind == Kind.FLUID) & (position[:, 0] < 0.01)] = Kind.INLET
-    fixed = (kind == Kind.WALL_NOSLIP) | (kind == Kind.WALL_SLIP)
-    domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
-    order = np.argsort(fixed, kind="stable")  # the moving first, as the stepper sorts
-    position, kind, fixed = position[order], kind[order], fixed[order]
+    position, kind, fixed, domain = _fluid_inlets_and_walls(700, seed=12)
     re = 0.012
     nl = NeighbourList(domain, re=re, skin=0.003)
     nl.build(position, kind=kind)
@@ -93,6 +100,51 @@ def test_a_wall_lists_its_moving_neighbours_only():
         else:
             assert listed == whole[i] and nl.fixed_density[i] == 0.0
     assert walls_listed > 50 and (~nl.active).sum() > 50 and (nl.fixed_density > 0).sum() > 50
+
+
+def test_the_walls_number_density_is_summed_once_and_kept_by_identity():
+    # With the particles' ids, a wall's fixed_density is summed once: a later build, with
+    # the moving particles moved and reordered, reads it back (no search of the walls), and
+    # it is the value a build without ids sums, bit for bit. A build among other walls sums
+    # the values anew: each then matches the oracle's sum over the walls within re.
+    from oracle import weights
+
+    position, kind, fixed, domain = _fluid_inlets_and_walls(900, seed=5)
+    ids = np.arange(900) + 1000
+    re = 0.012
+    nl = NeighbourList(domain, re=re, skin=0.003)
+    nl.build(position, moving=~fixed, kind=kind, ids=ids)
+    plain = NeighbourList(domain, re=re, skin=0.003)
+    plain.build(position, moving=~fixed, kind=kind)
+    np.testing.assert_array_equal(nl.fixed_density, plain.fixed_density)
+    assert (nl.fixed_density > 0).sum() > 50
+    first_listed = set(ids[nl.active & fixed])
+
+    rng = np.random.default_rng(6)
+    moving = np.flatnonzero(~fixed)
+    order = np.concatenate([rng.permutation(moving), np.flatnonzero(fixed)])
+    moved = position[order].copy()
+    moved[:moving.size, 0] = (moved[:moving.size, 0] + 0.004) % 0.1
+    moved[:moving.size, 2] -= 0.003  # the fluid nearer the bed: other walls come in reach
+
+    def no_search(*args):
+        raise AssertionError("the walls were searched again")
+
+    nl._summed_fixed = no_search
+    nl.build(moved, moving=~fixed[order], kind=kind[order], ids=ids[order])
+    plain.build(moved, moving=~fixed[order], kind=kind[order])
+    np.testing.assert_array_equal(nl.fixed_density, plain.fixed_density)
+    assert set(ids[order][nl.active & fixed[order]]) - first_listed  # walls listed anew
+    del nl._summed_fixed
+
+    kept = np.flatnonzero(~fixed[order] | (moved[:, 1] < 0.06))  # some walls gone
+    position, kind, fixed, ids = moved[kept], kind[order][kept], fixed[order][kept], ids[order][kept]
+    nl.build(position, moving=~fixed, kind=kind, ids=ids)
+    _, _, w = weights(position, domain.period, re)
+    listed_walls = np.flatnonzero(nl.active & fixed)
+    assert listed_walls.size > 50
+    np.testing.assert_allclose(nl.fixed_density[listed_walls],
+                               w[np.ix_(listed_walls, fixed)].sum(axis=1), rtol=1e-12)
 
 
 def test_sorting_keeps_the_pairs():

@@ -5,8 +5,27 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numba import njit, prange
 
 from .kinds import KIND_NAMES, Kind
+
+
+@njit(parallel=True, cache=True)
+def _gather(source, index, out):
+    """out[k] = source[index[k]], rows of a 2-D array, on every thread: numpy's fancy index
+    runs on one, and permuting the fields of 123 000 particles took 7.5-10 ms against 3."""
+    for k in prange(index.shape[0]):
+        row = index[k]
+        for c in range(source.shape[1]):
+            out[k, c] = source[row, c]
+
+
+def gathered(array: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``array[index]`` along the first axis, as a new C-contiguous array."""
+    source = np.ascontiguousarray(array).reshape(array.shape[0], -1)
+    out = np.empty((index.shape[0], source.shape[1]), dtype=array.dtype)
+    _gather(source, np.asarray(index, dtype=np.int64), out)
+    return out.reshape((index.shape[0],) + array.shape[1:])
 
 
 @dataclass
@@ -62,7 +81,7 @@ class ParticleState:
     def take(self, index: np.ndarray) -> None:
         """Keep the rows ``index`` (a permutation or a selection), in that order."""
         for f in fields(self):
-            setattr(self, f.name, np.ascontiguousarray(getattr(self, f.name)[index]))
+            setattr(self, f.name, gathered(getattr(self, f.name), index))
 
     def counts(self) -> dict[str, int]:
         values, number = np.unique(self.kind, return_counts=True)

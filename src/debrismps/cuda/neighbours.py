@@ -14,7 +14,9 @@ so the list holds the same pairs, in the same order, as the CPU's. One build:
    particles last in each list (``pack_slip_last``, as the CPU's fill);
 5. each fixed particle's fixed neighbours left out and their share of its number density
    summed (``fixed_part_at``), a prefix sum of the counts kept, and the kept lists copied
-   (``keep_in_row``), as the CPU's ``_without_fixed_pairs``.
+   (``keep_in_row``). The CPU gets the same lists by searching only the moving particles
+   for a fixed target, and sums the fixed share once per run (``NeighbourList.build``); on
+   the device the whole search and the compaction are kept, as a few kernels per build.
 
 The host reads back two numbers per build, the pair counts before and after step 5, to size
 the lists.
@@ -195,7 +197,7 @@ class DeviceNeighbourList(ListGeometry):
                              full_start, self.active, self._no_marks, self._scratch)
         _pack[grid, threads](kind, full_start, self._scratch, self._full)
         # A fixed particle keeps its moving neighbours; the fixed ones give a number density
-        # that stays as it is until the next build (``NeighbourList._without_fixed_pairs``).
+        # that stays as it is until the next build (``NeighbourList.fixed_density``).
         _fixed_parts[grid, threads](position, kind, full_start, self._full, self.re,
                                     self._period, self.fixed_density, self.count)
         self._scan(self.count, n, self.start)

@@ -87,12 +87,17 @@ class ExplicitMPS:
             self.counters.removed_outside += int(np.count_nonzero(escaped))
             self.escaped = (state.id[escaped], state.position[escaped])
         gone = outside | (state.kind == Kind.REMOVED)
-        if gone.any():
-            state.take(np.flatnonzero(~gone))
         self.domain.wrap(state.position)
-        state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
+        # The particles that stay, sorted: one permutation of every field.
+        kept = np.flatnonzero(~gone)
+        if kept.size == state.size:
+            state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
+        else:
+            state.take(kept[self.neighbour_list.sort_order(state.position[kept],
+                                                           state.kind[kept] != Kind.FLUID)])
         moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
-        self.neighbour_list.build(state.position, moving=moving, kind=state.kind)
+        self.neighbour_list.build(state.position, moving=moving, kind=state.kind,
+                                  ids=state.id)
         self._listed_anew()
 
     def _listed_anew(self) -> None:
@@ -220,7 +225,7 @@ class ExplicitMPS:
         # Removed particles were fluid when the list was built (a rebuild drops them).
         moving = (kind == Kind.FLUID) | (kind == Kind.INLET) | (kind == Kind.REMOVED)
         self.neighbour_list.build(np.ascontiguousarray(section["list_reference"]),
-                                  moving=moving, kind=kind)
+                                  moving=moving, kind=kind, ids=self.state.id)
         self._allocate()
         self._find_sets()
         restore_stepper_section(self, section)
