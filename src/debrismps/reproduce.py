@@ -40,11 +40,13 @@ class SeriesCase:
     label: str
 
 
+# The paper's three cases first: their results (and their wall time) come before the
+# calibrated case's.
 PAPER_CASES = (
     SeriesCase("a", "a_tsubaki", "flume_tsubaki", "(a) Tsubaki"),
-    SeriesCase("a_calibrated", "a_calibrated", "flume_tsubaki_calibrated", "(a) calibrated"),
     SeriesCase("b", "b_water", "flume_water", "(b) water"),
     SeriesCase("c", "c_viscous", "flume_viscous", "(c) viscous"),
+    SeriesCase("a_calibrated", "a_calibrated", "flume_tsubaki_calibrated", "(a) calibrated"),
 )
 
 SETTINGS_FILE = "series.json"
