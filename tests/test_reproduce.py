@@ -52,6 +52,11 @@ def test_json_structure(reproduction):
         assert 0.0 < fronts[0.5] < 2.0
         assert fronts[1.0] is None and fronts[1.5] is None  # the run ended at 0.5 s
         assert metrics["wall_time_s"] > 0
+    walls = data["wall_time_s"]
+    assert walls["paper_cases"] == pytest.approx(walls["a"] + walls["b"] + walls["c"])
+    assert walls["total"] == pytest.approx(walls["paper_cases"] + walls["a_calibrated"])
+    report = (out / "report.md").read_text()
+    assert f"the paper's three cases {walls['paper_cases']:.0f} s" in report
     findings = data["findings"]
     assert len(findings) >= 10 and len(data["findings_calibrated"]) == len(findings)
     for finding in findings:

@@ -239,7 +239,8 @@ def test_write_reproduction_writes_the_comparison(tmp_path):
     assert on_disk == result
     assert {"settings", "metrics", "findings", "wall_time_s"} <= set(on_disk)
     assert set(on_disk["metrics"]) == {"a", "b", "c"}
-    assert on_disk["wall_time_s"] == {"a": 30.0, "b": 20.0, "c": 10.0, "total": 60.0}
+    assert on_disk["wall_time_s"] == {"a": 30.0, "b": 20.0, "c": 10.0, "total": 60.0,
+                                      "paper_cases": 60.0}
     assert {"id", "text", "paper", "value", "agrees"} <= set(on_disk["findings"][0])
     assert on_disk["metrics"]["c"]["profile"] is None  # c ended at 1.0 s
     report = (out / "report.md").read_text()

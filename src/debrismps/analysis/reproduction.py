@@ -419,6 +419,9 @@ def write_reproduction(out: Path, runs: dict[str, Path], settings: dict) -> dict
     wall_times = {case: m["wall_time_s"] for case, m in metrics.items()}
     known = [w for w in wall_times.values() if w is not None]
     wall_times["total"] = sum(known) if known else None
+    # The paper's three cases, the series' measure of speed (the calibrated (a) is extra).
+    paper = [wall_times.get(case) for case in ("a", "b", "c")]
+    wall_times["paper_cases"] = None if None in paper else sum(paper)
     result = {
         "settings": settings,
         "station_m": station,
@@ -536,12 +539,16 @@ def _criteria(station: float, findings: list[dict]) -> list[str]:
 
 def _settings_line(settings: dict, wall_times: dict) -> str:
     per_case = ", ".join(f"{_label(case)} {_number(w, 's', '{:.0f}')}"
-                         for case, w in wall_times.items() if case != "total")
+                         for case, w in wall_times.items()
+                         if case not in ("total", "paper_cases"))
+    paper = wall_times.get("paper_cases")
     return (f"Resolution d0 = {_number(settings.get('d0'), 'm', '{:g}')} · end time "
             f"{_number(settings.get('end_time'), 's', '{:g}')} · "
             f"{settings.get('cores', '?')} cores, {settings.get('numba_threads', '?')} numba "
             f"threads · wall time {per_case}; "
-            f"total {_number(wall_times.get('total'), 's', '{:.0f}')}"
+            f"total {_number(wall_times.get('total'), 's', '{:.0f}')}; the paper's three cases "
+            f"{_number(paper, 's', '{:.0f}')}"
+            f"{'' if paper is None else f' ({paper / 60:.1f} min)'}"
             f"\n\nCommand: `{settings.get('command', '?')}`")
 
 
