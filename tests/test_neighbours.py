@@ -138,7 +138,8 @@ def test_the_walls_number_density_is_summed_once_and_kept_by_identity():
     del nl._summed_fixed
 
     kept = np.flatnonzero(~fixed[order] | (moved[:, 1] < 0.06))  # some walls gone
-    position, kind, fixed, ids = moved[kept], kind[order][kept], fixed[order][kept], ids[order][kept]
+    position, kind, fixed = moved[kept], kind[order][kept], fixed[order][kept]
+    ids = ids[order][kept]
     nl.build(position, moving=~fixed, kind=kind, ids=ids)
     _, _, w = weights(position, domain.period, re)
     listed_walls = np.flatnonzero(nl.active & fixed)

@@ -28,9 +28,8 @@ import numpy as np
 from numba import cuda
 
 from ..domain import Domain
-from ..kinds import FLUID, INLET, REMOVED
 from ..neighbours import (COUNT, FILL, MARK, ListGeometry, cell_of, fixed_part_at,
-                          keep_in_row, pack_slip_last, scan_cells_at)
+                          is_fixed_at, keep_in_row, pack_slip_last, scan_cells_at)
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill
@@ -39,6 +38,7 @@ _cell_of = shared(cell_of)
 _scan_cells_at = shared(scan_cells_at)
 _pack_slip_last = shared(pack_slip_last)
 _fixed_part_at = shared(fixed_part_at)
+_is_fixed_at = shared(is_fixed_at)
 _keep_in_row = shared(keep_in_row)
 
 
@@ -62,7 +62,7 @@ def _in_cell_order(position, by_cell, cell_position):
 def _is_moving(kind, i):
     # Retired particles (REMOVED) were fluid when the list was built: a rebuild from a
     # checkpoint's reference lists them as then (the CPU's ``restore`` does the same).
-    return kind[i] == FLUID or kind[i] == INLET or kind[i] == REMOVED
+    return not _is_fixed_at(kind, i)
 
 
 @cuda.jit

@@ -90,11 +90,8 @@ class ExplicitMPS:
         self.domain.wrap(state.position)
         # The particles that stay, sorted: one permutation of every field.
         kept = np.flatnonzero(~gone)
-        if kept.size == state.size:
-            state.take(self.neighbour_list.sort_order(state.position, state.kind != Kind.FLUID))
-        else:
-            state.take(kept[self.neighbour_list.sort_order(state.position[kept],
-                                                           state.kind[kept] != Kind.FLUID)])
+        state.take(kept[self.neighbour_list.sort_order(state.position[kept],
+                                                       state.kind[kept] != Kind.FLUID)])
         moving = (state.kind == Kind.FLUID) | (state.kind == Kind.INLET)
         self.neighbour_list.build(state.position, moving=moving, kind=state.kind,
                                   ids=state.id)
