@@ -10,12 +10,21 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
 
 sys.path.insert(0, str(Path(__file__).parent))
 
 from debrismps.domain import Domain  # noqa: E402
 from debrismps.neighbours import NeighbourList  # noqa: E402
 from debrismps.operators import KernelConstants  # noqa: E402
+
+# The fuzzing of tests/test_fuzz.py: "ci", a bounded and derandomised search for every run of
+# the suite; "fuzz-long" (--hypothesis-profile=fuzz-long), a longer one with new examples.
+settings.register_profile("ci", max_examples=100, derandomize=True, deadline=None,
+                          database=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("fuzz-long", max_examples=1500, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci")
 
 
 def jittered_block(counts=(9, 8, 7), d0=0.01, jitter=0.2, seed=1):

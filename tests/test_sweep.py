@@ -21,6 +21,7 @@ import pytest
 
 from debrismps.case import CaseError, parse_assignment
 from debrismps.cli import main
+from debrismps.io.ownership import LOCK_FILE
 from debrismps.sweep.design import design_values, expand, latin_hypercube
 from debrismps.sweep.execute import member_outcome, request_stop, run_process
 from debrismps.sweep.spec import Range, load_sweep
@@ -82,7 +83,7 @@ def _same_run(member: Path, reference: Path) -> None:
             got, want = (json.loads((d / name).read_text()) for d in (member, reference))
             for key in ("status", "steps", "simulated_time", "particles", "collisions"):
                 assert got[key] == want[key], key
-        else:
+        elif name.name != LOCK_FILE:  # it names the process that held the directory
             assert (member / name).read_bytes() == (reference / name).read_bytes(), name
 
 

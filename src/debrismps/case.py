@@ -7,6 +7,7 @@ value and what is allowed (``CaseError``), before a single particle is allocated
 from __future__ import annotations
 
 import difflib
+import hashlib
 import json
 import math
 import os
@@ -15,10 +16,11 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, Discriminator, Field, Tag, ValidationError, model_validator
+from pydantic import (BaseModel, Discriminator, Field, PrivateAttr, Tag, ValidationError,
+                      model_validator)
 
 from .rheology import LAWS
-from .sections import Positive, Section
+from .sections import Positive, Section, validate_strictly
 
 
 class CaseError(Exception):
@@ -235,6 +237,7 @@ class Case(Section):
     output: Output = Output()
     inflow: Inflow | None = None
     measurements: Measurements = Measurements()
+    _hydrograph: Any = PrivateAttr(None)  # the inflow's, read once when the case is checked
 
     def bulk_density(self) -> float:
         """The density of the flowing material (the law's: the fluid's, or a grain-water
@@ -243,37 +246,15 @@ class Case(Section):
 
     def inflow_hydrograph(self):
         """The inflow discharge as a function of time (``boundaries.Hydrograph``)."""
-        from .boundaries.inflow import Hydrograph
+        from .boundaries.hydrograph import Hydrograph
+        if self._hydrograph is not None:
+            return self._hydrograph
         f = self.inflow
         if f.hydrograph is not None:
             return Hydrograph.from_csv(Path(f.hydrograph))
         width = round(self.geometry.width / self.particles.d0) * self.particles.d0
         discharge = f.discharge if f.discharge is not None else f.depth * f.velocity * width
         return Hydrograph.constant(discharge)
-
-    @model_validator(mode="after")
-    def _flume_and_inflow(self):
-        g = self.geometry
-        if (g.type == "flume") != (self.inflow is not None):
-            raise ValueError("a flume needs an [inflow] section, and only a flume takes one"
-                             f" (geometry.type = {g.type!r})")
-        if self.inflow is None:
-            return self
-        try:
-            hydrograph = self.inflow_hydrograph()
-        except (OSError, ValueError) as error:
-            raise ValueError(f"inflow.hydrograph: {error}") from None
-        d0 = self.particles.d0
-        width = round(g.width / d0) * d0
-        depth = hydrograph.peak / (self.inflow.velocity * width)
-        if depth > g.side_wall_height:
-            raise ValueError(f"the inflow is {depth:.4g} m deep (discharge {hydrograph.peak:.4g} "
-                             f"m^3/s at {self.inflow.velocity} m/s over {width:.4g} m), deeper than "
-                             f"geometry.side_wall_height = {g.side_wall_height} m")
-        if depth < d0:
-            raise ValueError(f"the inflow is {depth:.3g} m deep, less than one particle "
-                             f"(d0 = {d0} m)")
-        return self
 
     @model_validator(mode="after")
     def _resolvable(self):
@@ -290,6 +271,36 @@ class Case(Section):
                     f"neighbour cutoff (re + skin) d0 = {cutoff:.4g} m, i.e. >= {2 * cutoff:.4g} m")
         return self
 
+    # After _resolvable: a flume less than a particle wide has no inflow section to divide by.
+    @model_validator(mode="after")
+    def _flume_and_inflow(self):
+        g = self.geometry
+        if (g.type == "flume") != (self.inflow is not None):
+            raise ValueError("a flume needs an [inflow] section, and only a flume takes one"
+                             f" (geometry.type = {g.type!r})")
+        if self.inflow is None:
+            return self
+        try:
+            hydrograph = self.inflow_hydrograph()
+        except (OSError, ValueError) as error:
+            raise ValueError(f"inflow.hydrograph: {error}") from None
+        self._hydrograph = hydrograph
+        if hydrograph.times[0] >= self.time.end_time:
+            raise ValueError(f"inflow.hydrograph: its first time, {hydrograph.times[0]:.6g} s, is "
+                             f"not before the end of the run (time.end_time = "
+                             f"{self.time.end_time} s): its times are seconds from the start of "
+                             f"the run")
+        d0 = self.particles.d0
+        width = round(g.width / d0) * d0
+        depth = hydrograph.peak / (self.inflow.velocity * width)
+        if depth > g.side_wall_height:
+            raise ValueError(f"the inflow is {depth:.4g} m deep (discharge {hydrograph.peak:.4g} "
+                             f"m^3/s at {self.inflow.velocity} m/s over {width:.4g} m), deeper than "
+                             f"geometry.side_wall_height = {g.side_wall_height} m")
+        if depth < d0:
+            raise ValueError(f"the inflow is {depth:.3g} m deep, less than one particle "
+                             f"(d0 = {d0} m)")
+        return self
 
 def _resolved_lengths(geometry) -> dict[str, float]:
     names = {"tank": ("length", "width", "fluid_depth"),
@@ -401,7 +412,7 @@ def format_assignment(key: str, value: Any) -> str:
 
 def parse_case(raw: dict, source: str = "case") -> Case:
     try:
-        case = Case.model_validate(raw)
+        case = validate_strictly(Case, raw)
     except ValidationError as error:
         raise CaseError(f"{source} is not a valid case:\n{format_validation_error(error)}") from None
     check_memory(case)
@@ -409,8 +420,31 @@ def parse_case(raw: dict, source: str = "case") -> Case:
 
 
 # (section, key) of the values that name a data file, relative to the case file: resolved
-# when a case is loaded, and copied with it by ``debrismps examples copy``.
+# when a case is loaded, copied with it by ``debrismps examples copy``, and part of the case's
+# identity by their content (``data_files``).
 FILE_KEYS = (("inflow", "hydrograph"),)
+
+
+def data_files(table: dict) -> dict[str, dict[str, str]]:
+    """The data files a case table (raw, or a case's ``model_dump``) names, by dotted key:
+    each one's path and the SHA-256 of its content ("missing" where it cannot be read)."""
+    found = {}
+    for section, key in FILE_KEYS:
+        path = (table.get(section) or {}).get(key)
+        if isinstance(path, str):
+            found[f"{section}.{key}"] = {"path": path, "sha256": file_digest(Path(path))}
+    return found
+
+
+def file_digest(path: Path) -> str:
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as stream:
+            while block := stream.read(1 << 20):
+                digest.update(block)
+    except OSError:
+        return "missing"
+    return digest.hexdigest()
 
 
 def load_case(path: str | os.PathLike, overrides: dict[str, Any] | None = None) -> Case:

@@ -230,9 +230,26 @@ def _profiles(args) -> int:
     if missing:
         raise CaseError(f"no profiles.csv in {', '.join(missing)} (set [measurements] "
                         f"profile_station and profile_times in the case)")
-    plot_profiles([(r.name, r) for r in args.runs], args.png, time=args.time)
+    check_figure_path(args.png, "--png")
+    try:
+        plot_profiles([(r.name, r) for r in args.runs], args.png, time=args.time)
+    except OSError as error:
+        raise CaseError(f"--png {str(args.png)!r} cannot be written: {error.strerror}") from None
     print(f"wrote {args.png}")
     return 0
+
+
+def check_figure_path(path: Path, option: str) -> None:
+    """A figure file matplotlib can write: a format it knows, in a folder that exists."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if path.suffix.lstrip(".").lower() not in formats:
+        raise CaseError(f"{option} {str(path)!r}: {path.suffix or 'no extension'} is not a figure "
+                        f"format; end the name with one of "
+                        f"{', '.join('.' + f for f in sorted(formats))}")
+    if not path.parent.is_dir():
+        raise CaseError(f"{option} {str(path)!r}: the folder {str(path.parent)!r} does not exist")
 
 
 def _cuda_bench(args) -> int:

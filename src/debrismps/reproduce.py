@@ -19,7 +19,6 @@ use all the cores well (``docs/performance.md``, "Cases side by side").
 from __future__ import annotations
 
 import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import numba
 from .case import Case, CaseError, load_case
 from .io.checkpoint import newest_checkpoint
 from .io.files import read_json, write_json
+from .io.ownership import DirectoryLock, claim, contents
 from .paper import PLANVIEW_TIMES, PROFILE_TIME, STATION
 from .shipped_examples import EXAMPLES_DIR
 
@@ -72,47 +72,44 @@ def series_case(entry: SeriesCase, d0: float, end_time: float, backend: str = "c
                      series_overrides(d0, end_time, backend))
 
 
-def prepare_series(out: Path, settings: dict, force: bool) -> Path:
-    """Create ``out``, or accept it as the same series to continue; refuse anything else."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise CaseError(f"--out {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()):
-        if force:
-            shutil.rmtree(out)
-        else:
-            before = read_json(out / SETTINGS_FILE) or None
-            same = before is not None and all(before.get(k) == settings[k]
-                                              for k in ("series", "d0", "end_time"))
-            if not same:
-                found = ("another series: " + ", ".join(f"{k} = {before.get(k)}" for k in
-                                                        ("series", "d0", "end_time"))
-                         if before else "files of something else")
-                raise CaseError(f"--out {str(out)!r} holds {found}; choose another directory "
-                                f"or pass --force to overwrite it")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise CaseError(f"--out {str(out)!r} cannot be created: {error.strerror}") from None
-    write_json(out / SETTINGS_FILE, settings)
-    return out
+def prepare_series(out: Path, settings: dict, force: bool) -> DirectoryLock:
+    """Lock ``out`` for this series, creating it, or accepting it as the same series to
+    continue; refuse anything else. Returns the lock, held while the series runs."""
+    keys = ("series", "d0", "end_time")
+
+    def same_series(directory: Path) -> str | None:
+        if not contents(directory):
+            return None
+        before = read_json(directory / SETTINGS_FILE) or None
+        if before is not None and all(before.get(k) == settings[k] for k in keys):
+            return None
+        found = ("another series: " + ", ".join(f"{k} = {before.get(k)}" for k in keys)
+                 if before else "files of something else")
+        return f"holds {found}; choose another directory or pass --force to overwrite it"
+
+    lock = claim(out, force=force, accept=same_series)
+    write_json(Path(out) / SETTINGS_FILE, settings)
+    return lock
 
 
-def run_series(out: Path, entries: tuple[SeriesCase, ...], settings: dict, *, force: bool,
-               progress: bool, workers: int = 1,
+def run_series(out: Path, entries: tuple[SeriesCase, ...], cases: dict[str, Case],
+               settings: dict, *, progress: bool, workers: int = 1,
                threads_per_worker: int | None = None) -> tuple[dict[str, Path], list[str]]:
-    """Run (or keep, or resume) every case of a series, one after another or on ``workers``
-    local Dask workers; returns its run directories and the keys of the cases that did not
-    complete (a failed case does not stop the others; an interrupted one stops the series, to
-    be continued by the same command)."""
-    d0, end_time = settings["d0"], settings["end_time"]
-    backend = settings.get("backend", "cpu")
-    cases = {e.key: series_case(e, d0, end_time, backend) for e in entries}  # bad input first
-    out = prepare_series(out, settings, force)
+    """Run (or keep, or resume) every case of a series in ``out`` (prepared and locked by
+    ``prepare_series``; ``cases`` by key, from ``series_case``), one after another or on
+    ``workers`` local Dask workers; returns its run directories and the keys of the cases
+    that did not complete (a failed case does not stop the others; an interrupted one stops
+    the series, to be continued by the same command)."""
     if workers > 1:
         return _run_side_by_side(out, entries, settings, progress, workers, threads_per_worker)
+    return _run_one_after_another(out, entries, cases, settings, progress)
+
+
+def _run_one_after_another(out: Path, entries: tuple[SeriesCase, ...], cases: dict[str, Case],
+                           settings: dict, progress: bool) -> tuple[dict[str, Path], list[str]]:
     from .run import run_case
 
+    d0, end_time = settings["d0"], settings["end_time"]
     runs: dict[str, Path] = {}
     unfinished: list[str] = []
     for number, entry in enumerate(entries, start=1):
@@ -175,12 +172,16 @@ def run_reproduction(out: Path, d0: float = 0.005, end_time: float = 2.0, *,
     from .analysis.reproduction import write_reproduction
 
     settings = _settings("reproduce", out, d0, end_time, backend)
-    runs, unfinished = run_series(out, PAPER_CASES, settings, force=force, progress=progress,
-                                  workers=workers, threads_per_worker=threads_per_worker)
-    if any(not (runs[k] / "summary.json").is_file() for k in runs):
-        return {}, unfinished  # interrupted before every case had started: nothing to compare
-    settings["numba_threads"] = _threads_used(runs.values(), settings["numba_threads"])
-    return write_reproduction(Path(out), runs, settings), unfinished
+    # Bad input first, before the directory is touched.
+    cases = {e.key: series_case(e, d0, end_time, backend) for e in PAPER_CASES}
+    out = Path(out)
+    with prepare_series(out, settings, force):
+        runs, unfinished = run_series(out, PAPER_CASES, cases, settings, progress=progress,
+                                      workers=workers, threads_per_worker=threads_per_worker)
+        if any(not (runs[k] / "summary.json").is_file() for k in runs):
+            return {}, unfinished  # interrupted before every case had started: nothing to compare
+        settings["numba_threads"] = _threads_used(runs.values(), settings["numba_threads"])
+        return write_reproduction(out, runs, settings), unfinished
 
 
 def _threads_used(run_dirs, default):

@@ -8,44 +8,26 @@ of its case: nothing here reads global state, but for the command line that the 
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
-import shutil
 import sys
 from pathlib import Path
 
 import numba
 
 from . import __version__
-from .case import Case, CaseError, estimate_particles
-from .io.checkpoint import (Checkpointer, checkpoint_case, newest_checkpoint, read_checkpoint,
-                            restore)
-from .io.files import write_json
+from .case import Case, CaseError, data_files, estimate_particles
+from .io.checkpoint import (Checkpointer, checkpoint_case, checkpoint_data, checkpoints,
+                            intact_checkpoint, restore)
+from .io.files import read_json, write_json
+from .io.ownership import accept_any, claim, empty_only
 from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries,
                          boundary_reports)
 from .progress import ProgressDisplay
 from .solver.backends import make_stepper
-from .solver.schedules import SpecifiedTimes, TimeInterval
+from .solver.schedules import TIME_TOLERANCE, SpecifiedTimes, TimeInterval
 from .solver.simulation import Outcome, Simulation
-
-
-def prepare_output(out: Path, force: bool) -> Path:
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise CaseError(f"--out {str(out)!r} exists and is not a directory")
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise CaseError(f"--out {str(out)!r} already holds files; choose another directory "
-                            f"or pass --force to overwrite it")
-        shutil.rmtree(out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as error:
-        raise CaseError(f"--out {str(out)!r} is not writable: {error.strerror}") from None
-    return out
 
 
 def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None) -> None:
@@ -77,57 +59,111 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
 RESUMABLE_CHANGES = ("time", "output")
 
 
+def case_identity(case: Case) -> dict:
+    """What identifies a case: every value, and the content of every data file it names."""
+    return {**case.model_dump(mode="json"), "data_files": data_files(case.model_dump())}
+
+
 def case_json(case: Case) -> str:
-    return json.dumps(case.model_dump(mode="json"), sort_keys=True)
+    return json.dumps(case_identity(case), sort_keys=True)
 
 
 def check_resumable(case: Case, data: dict, out: Path) -> None:
     before = checkpoint_case(data)
-    now = json.loads(case_json(case))
+    now = case_identity(case)
     for section in (before, now):  # either backend resumes the other's checkpoints
         section.get("numerics", {}).pop("backend", None)
+    # A checkpoint of an earlier version recorded no data files: then only their paths count.
+    files_before = before.pop("data_files", None)
+    files_now = now.pop("data_files")
     changed = sorted(k for k in set(before) | set(now)
                      if k not in RESUMABLE_CHANGES and before.get(k) != now.get(k))
     if changed:
         raise CaseError(f"--resume {str(out)!r} holds a run of another case: its "
                         f"{', '.join('[' + k + ']' for k in changed)} differ from this case file")
+    for key, file in (files_before or {}).items():
+        digest = files_now.get(key, {}).get("sha256")
+        if digest != file["sha256"]:
+            raise CaseError(f"--resume {str(out)!r}: the data file {key} = {file['path']!r} has "
+                            f"changed since the run started (SHA-256 {file['sha256'][:12]}... "
+                            f"then, {str(digest)[:12]}... now); put the file back as it was, "
+                            f"or start a new run")
+
+
+def resume_point(stepper, out: Path) -> tuple[Path, dict]:
+    """The newest intact checkpoint of ``out`` and its data; the damaged ones newer than it
+    are named on stderr and passed over. A CaseError if there is none, or none intact."""
+    if not checkpoints(out):
+        raise CaseError(f"--resume {str(out)!r}: no checkpoint there to resume from")
+    found, data, skipped = intact_checkpoint(out, keys=checkpoint_data(stepper))
+    for path, why in skipped:
+        print(f"debrismps: skipped the damaged checkpoint {str(path)!r}: {why}",
+              file=sys.stderr)
+    if found is None:
+        raise CaseError(f"--resume {str(out)!r}: no checkpoint there is intact ("
+                        + "; ".join(f"{p.name}: {why}" for p, why in skipped) + ")")
+    return found, data
 
 
 def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = True,
              figures: bool = True, resume: bool = False, case_file: Path | None = None) -> dict:
     """Run ``case`` and fill ``out``; returns the summary (also written to summary.json).
 
-    With ``resume``, continue the run in ``out`` from its newest checkpoint: the outputs up
-    to the checkpoint are kept and the state continues exactly as if never interrupted.
+    ``out`` belongs to this call while it runs (``io.ownership``): another run or resume of
+    it is refused. With ``resume``, continue the run in ``out`` from its newest intact
+    checkpoint: the outputs up to the checkpoint are kept and the state continues exactly as
+    if never interrupted; a run already complete at the end time is left as it is.
     ``case_file``, the file the case was read from, is recorded in the summary.
     """
-    stepper = make_stepper(case)
-    resumed_at = None
-    wall_before = 0.0
-    if resume:
-        found = newest_checkpoint(out) if Path(out).is_dir() else None
-        if found is None:
-            raise CaseError(f"--resume {str(out)!r}: no checkpoint there to resume from")
-        try:
-            data = read_checkpoint(found)
-        except (OSError, ValueError, KeyError) as error:
-            raise CaseError(f"--resume: checkpoint {str(found)!r} cannot be read: {error}") from None
-        check_resumable(case, data, Path(out))
-        restore(stepper, data)
-        resumed_at = stepper.time
-        wall_before = float(data.get("run.wall_time_s", 0.0))
-        out = Path(out)
-    else:
-        out = prepare_output(out, force)
-    write_json(out / "case.json", case.model_dump(mode="json"))
+    out = Path(out)
+    if resume and not out.is_dir():
+        raise CaseError(f"--resume {str(out)!r}: no checkpoint there to resume from")
+    with claim(out, option="--resume" if resume else "--out", force=force and not resume,
+               accept=accept_any if resume else empty_only):
+        stepper = make_stepper(case)
+        resumed = None
+        if resume:
+            found, data = resume_point(stepper, out)
+            check_resumable(case, data, out)
+            at = float(data["stepper.time"])
+            finished = _already_completed(case, out, at)
+            if finished is not None:
+                return finished
+            restore(stepper, data)
+            resumed = {"checkpoint": str(found), "time": at,
+                       "wall_time_s": float(data.get("run.wall_time_s", 0.0))}
+        return _run(case, stepper, out, resumed, progress, figures, case_file)
+
+
+def _already_completed(case: Case, out: Path, at: float) -> dict | None:
+    """A resume at ``at``: the summary of a run already complete at the end time (nothing to
+    do), None where there is time left; a CaseError for an end time before ``at``."""
+    end = case.time.end_time
+    if at > end + TIME_TOLERANCE:
+        raise CaseError(f"--resume {str(out)!r}: its newest checkpoint is at t = {at:.6g} s, "
+                        f"after time.end_time = {end:.6g} s; a run does not go back: give an "
+                        f"end time of at least {at:.6g} s")
+    summary = read_json(out / "summary.json")
+    if math.isclose(at, end, rel_tol=1e-12, abs_tol=TIME_TOLERANCE) \
+            and summary.get("status") == "completed":
+        summary["message"] = f"already completed at t = {at:.6g} s; nothing changed"
+        return summary
+    return None
+
+
+def _run(case: Case, stepper, out: Path, resumed: dict | None, progress: bool, figures: bool,
+         case_file: Path | None) -> dict:
+    write_json(out / "case.json", case_identity(case))
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
                      max_particles=2 * estimate_particles(case), progress=display,
-                     wall_time_before_s=wall_before)
-
-    add_outputs(sim, case, out, resumed_at)
+                     wall_time_before_s=resumed["wall_time_s"] if resumed else 0.0,
+                     resumed=resumed is not None)
+    add_outputs(sim, case, out, resumed["time"] if resumed else None)
     summary: dict = {}
     made_by = provenance(case, case_file)
+    if resumed:
+        made_by["resumed_from"] = resumed["checkpoint"]
 
     def finish(s: Simulation, outcome: Outcome) -> None:
         summary.update(make_summary(s, outcome), **made_by)

@@ -1,6 +1,7 @@
 """Open boundaries: the inflow (inlet particles released into the flow) and the outflow."""
 
-from .inflow import Hydrograph, Inflow
+from .hydrograph import Hydrograph
+from .inflow import Inflow
 from .outflow import Outflow
 
 __all__ = ["Hydrograph", "Inflow", "Outflow"]

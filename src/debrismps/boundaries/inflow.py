@@ -14,10 +14,6 @@ per slice, and never drifts.
 
 from __future__ import annotations
 
-import csv
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 from numba import njit
 
@@ -25,63 +21,7 @@ from ..kinds import FLUID, INLET, Kind
 from ..solver.declare import ParticlePass
 from ..state import ParticleState
 from .base import BoundaryChange, OpenBoundary
-
-
-@dataclass(frozen=True)
-class Hydrograph:
-    """Discharge Q(t) in m^3/s, linear between the given points, constant beyond them."""
-
-    times: np.ndarray
-    discharges: np.ndarray
-
-    @classmethod
-    def constant(cls, discharge: float) -> "Hydrograph":
-        return cls(np.array([0.0]), np.array([float(discharge)]))
-
-    @classmethod
-    def from_csv(cls, path: Path) -> "Hydrograph":
-        """Two columns, time [s] and discharge [m^3/s]; a header line and # comments allowed.
-
-        Raises ValueError naming the line for a bad row, a negative discharge or times that do
-        not increase.
-        """
-        times, values = [], []
-        with open(path, newline="", encoding="utf-8") as stream:
-            for number, row in enumerate(csv.reader(stream), start=1):
-                if not row or row[0].strip().startswith("#"):
-                    continue
-                try:
-                    t, q = (float(v) for v in row[:2])
-                    if len(row) < 2:
-                        raise ValueError
-                except ValueError:
-                    if not times and number == 1:
-                        continue  # a header line
-                    raise ValueError(f"{path}:{number}: expected two numbers 'time, discharge', "
-                                     f"got {','.join(row)!r}") from None
-                if not (np.isfinite(t) and np.isfinite(q)):
-                    raise ValueError(f"{path}:{number}: time and discharge must be finite")
-                if q < 0:
-                    raise ValueError(f"{path}:{number}: discharge {q} m^3/s is negative")
-                if times and t <= times[-1]:
-                    raise ValueError(f"{path}:{number}: time {t} s does not increase")
-                times.append(t)
-                values.append(q)
-        if not times:
-            raise ValueError(f"{path}: no data rows")
-        return cls(np.array(times), np.array(values))
-
-    def __call__(self, t: float) -> float:
-        return float(np.interp(t, self.times, self.discharges))
-
-    def volume(self, t: float) -> float:
-        """Integral of Q from 0 to t, m^3."""
-        grid = np.union1d(np.concatenate([[0.0], self.times[(self.times > 0) & (self.times < t)]]), [t])
-        return float(np.trapezoid([self(s) for s in grid], grid)) if t > 0 else 0.0
-
-    @property
-    def peak(self) -> float:
-        return float(self.discharges.max())
+from .hydrograph import Hydrograph
 
 
 @njit(inline="always", cache=True)

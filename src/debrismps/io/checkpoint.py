@@ -6,9 +6,14 @@ back by its owner (``checkpoint_state()`` / ``restore_state``), stored as ``sect
 the positions at which the neighbour list was last built: rebuilding it from them gives the
 very same list), ``rheology`` and ``boundary0``, ``boundary1``, ... (the open boundaries, in
 the order of the case), beside the case it belongs to and the run's wall time so far.
-``checkpoint_data`` gathers them and ``restore`` gives each owner its section back. Files are
-written atomically (a temporary file, then a rename) and only the newest ``keep`` are kept,
-so a crash while writing never destroys the last good checkpoint.
+``checkpoint_data`` gathers them and ``restore`` gives each owner its section back.
+
+A file is written under a temporary name, flushed to the disk, read back and compared array by
+array, and only then renamed into place; only the newest ``keep`` are kept. A crash while
+writing therefore never leaves a torn file under a checkpoint's name, and never destroys the
+last good one. A file damaged later (a full disk, a copy cut short, a flipped bit: the zip's
+CRC of every array catches it) is ``Unreadable``: ``intact_checkpoint`` passes over it to the
+newest one that reads whole.
 """
 
 from __future__ import annotations
@@ -42,13 +47,34 @@ def write_checkpoint(out: Path, stepper, case_json: str, keep: int = 3,
     try:
         with os.fdopen(handle, "wb") as stream:
             np.savez(stream, **data)
+            stream.flush()
+            os.fsync(stream.fileno())
+        _verify(Path(temporary), data)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
+    _sync_directory(directory)
     for old in sorted(directory.glob(PATTERN))[:-keep]:
         old.unlink(missing_ok=True)
     return path
+
+
+def _verify(path: Path, data: dict) -> None:
+    """Read ``path`` back whole and compare it with what was meant to be written."""
+    written = read_checkpoint(path)
+    if set(written) != set(data) or not all(
+            np.array_equal(written[k], np.asarray(v)) for k, v in data.items()):
+        raise OSError(f"checkpoint {path} does not read back as written")
+
+
+def _sync_directory(directory: Path) -> None:
+    """Make the rename durable (the directory's entry on the disk)."""
+    descriptor = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
 
 
 def sections(stepper) -> dict[str, dict]:
@@ -92,17 +118,48 @@ class Checkpointer:
                                 sim.elapsed_wall_s())
 
 
+class Unreadable(Exception):
+    """A checkpoint file that does not read whole; the message says why."""
+
+
+def checkpoints(out: Path) -> list[Path]:
+    """The checkpoint files of a run directory, oldest first."""
+    return sorted(checkpoint_dir(out).glob(PATTERN))
+
+
 def newest_checkpoint(out: Path) -> Path | None:
-    found = sorted(checkpoint_dir(out).glob(PATTERN))
+    found = checkpoints(out)
     return found[-1] if found else None
 
 
-def read_checkpoint(path: Path) -> dict:
-    with np.load(path, allow_pickle=False) as archive:
-        data = {k: archive[k] for k in archive.files}
-    if int(data["version"]) != VERSION:
-        raise ValueError(f"{path}: checkpoint version {int(data['version'])}, expected {VERSION}")
+def read_checkpoint(path: Path, keys=()) -> dict:
+    """Every array of the file at ``path``, read whole; ``Unreadable`` if anything fails (a
+    truncated or empty file, a bad CRC, another version) or one of ``keys`` is missing."""
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            data = {k: archive[k] for k in archive.files}
+        version = int(data["version"])
+    except Exception as error:  # noqa: BLE001 - whatever a damaged file raises
+        raise Unreadable(f"{type(error).__name__}: {error}" if str(error)
+                         else type(error).__name__) from None
+    if version != VERSION:
+        raise Unreadable(f"checkpoint version {version}, expected {VERSION}")
+    missing = sorted(set(keys) - set(data))
+    if missing:
+        raise Unreadable(f"it lacks {', '.join(missing)}")
     return data
+
+
+def intact_checkpoint(out: Path, keys=()) -> tuple[Path | None, dict, list[tuple[Path, str]]]:
+    """The newest checkpoint of ``out`` that reads whole with ``keys``, its data, and the newer
+    ones passed over with the reason for each; (None, {}, skipped) if none is intact."""
+    skipped = []
+    for path in reversed(checkpoints(out)):
+        try:
+            return path, read_checkpoint(path, keys), skipped
+        except Unreadable as error:
+            skipped.append((path, str(error)))
+    return None, {}, skipped
 
 
 def checkpoint_case(data: dict) -> dict:

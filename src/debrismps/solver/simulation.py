@@ -83,6 +83,9 @@ class Simulation:
     progress: ProgressDisplay | None = None
     align_time_step: bool = True
     wall_time_before_s: float = 0.0  # spent by the segments before a resume
+    # Continues from a checkpoint: every output wrote at the start time before it was taken
+    # (the checkpointer writes last), so none writes there again.
+    resumed: bool = False
     callbacks: dict[str, Callback] = field(default_factory=dict)
     outputs: dict[str, object] = field(default_factory=dict)
     finalizers: list[Callable[["Simulation", Outcome], None]] = field(default_factory=list)
@@ -117,6 +120,8 @@ class Simulation:
         a ``close()``."""
         self._started_at_now(writer.schedule)
         self.outputs[name] = writer
+        if self.resumed:
+            self._last_fired[("output", name)] = self.time
 
     def at_end(self, action: Callable[["Simulation", Outcome], None]) -> None:
         self.finalizers.append(action)

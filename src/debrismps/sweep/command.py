@@ -7,7 +7,6 @@
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
 from importlib import resources
 from pathlib import Path
@@ -29,6 +28,8 @@ def add_sweep_parser(sub, positive_int) -> None:
                        help="use the Dask cluster at ADDRESS instead of a local one")
     sweep.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="set a case value in every member (repeatable)")
+    sweep.add_argument("--force", action="store_true",
+                       help="delete what --out holds first (default: continue the sweep there)")
     sweep.add_argument("--no-member-figures", action="store_true",
                        help="members skip their PNG figures (the sweep's are still drawn)")
     sweep.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -46,7 +47,8 @@ def sweep_command(args) -> int:
         result = run_sweep(args.sweep_file, args.out, workers=args.workers,
                            threads_per_worker=args.threads_per_worker, scheduler=args.scheduler,
                            overrides=dict(map(parse_assignment, args.set)),
-                           progress=not args.quiet, member_figures=not args.no_member_figures)
+                           progress=not args.quiet, member_figures=not args.no_member_figures,
+                           force=args.force)
     except KeyboardInterrupt:
         # The members stop on the first Ctrl-C (``execute``); one that comes later, while the
         # tables and figures are written, leaves the members as they are: the tables are
@@ -70,15 +72,13 @@ def _sensitivity(args) -> int:
     GPU)."""
     from ..case import format_assignment
 
-    if args.force and args.out.is_dir():
-        shutil.rmtree(args.out)
     sweep_file = resources.files("debrismps") / "examples" / "sweeps" / "paper_sensitivity.toml"
     with resources.as_file(sweep_file) as path:
         return sweep_command(argparse.Namespace(
             command="sweep", sweep_file=path, out=args.out,
             workers=1 if args.backend == "cuda" else args.workers,
             threads_per_worker=args.threads_per_worker,
-            scheduler=None, quiet=args.quiet, no_member_figures=False,
+            scheduler=None, quiet=args.quiet, no_member_figures=False, force=args.force,
             set=[format_assignment("particles.d0", args.d0),
                  format_assignment("time.end_time", args.end_time),
                  format_assignment("numerics.backend", args.backend)]))

@@ -1,9 +1,10 @@
 """A sweep's design expanded into its members, each a set of case values.
 
 A member is named by a hash of the case table it runs (the base case file with ``[set]`` and
-its own values applied, before validation), so the same values give the same member whatever
-design lists them: adding values to a grid reuses the runs already made, and changing the base
-case or ``[set]`` makes new members instead of reusing stale ones.
+its own values applied, before validation) and of the content of the data files it names, so
+the same values give the same member whatever design lists them: adding values to a grid
+reuses the runs already made, and changing the base case, ``[set]`` or a data file (a
+hydrograph) makes new members instead of reusing stale ones.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import Any
 
 from scipy.stats import qmc
 
-from ..case import read_case_table
+from ..case import data_files, read_case_table
 from .spec import Range, Sweep
 
 ID_LENGTH = 12  # hex digits of the hash: collisions are negligible for any real sweep
@@ -76,5 +77,8 @@ def expand(sweep: Sweep, base: Path) -> list[Member]:
 
 
 def case_hash(table: dict) -> str:
-    text = json.dumps(table, sort_keys=True, separators=(",", ":"))
+    digests = {key: file["sha256"] for key, file in data_files(table).items()}
+    # A case without data files keeps the id it had before they were hashed.
+    identity = {**table, "data_files": digests} if digests else table
+    text = json.dumps(identity, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:ID_LENGTH]

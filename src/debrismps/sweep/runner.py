@@ -17,6 +17,7 @@ from typing import Any
 
 from ..case import CaseError, format_assignment, parse_case, read_case_table
 from ..io.files import read_json
+from ..io.ownership import DirectoryLock, claim, contents
 from .design import Member, expand
 from .execute import MemberJob, dask_client, execute
 from .figures import plot_sweep
@@ -28,22 +29,27 @@ STOP_FILE = ".stop"
 REPORT_EVERY_S = 10.0
 
 
-def prepare_sweep_dir(out: Path) -> Path:
-    """Create ``out``, or accept it if it holds a sweep (members of any sweep are kept: they
-    are named by their case, so another sweep in the directory reuses what matches)."""
+def is_sweep_dir(directory: Path) -> str | None:
+    """The ``accept`` rule of a sweep's directory: empty, or holding a sweep (members of any
+    sweep are kept: they are named by their case, so another sweep reuses what matches)."""
+    if contents(directory) and not (directory / "members").is_dir():
+        return "holds files that are not a sweep; choose another directory"
+    return None
+
+
+def prepare_sweep_dir(out: Path, force: bool = False) -> DirectoryLock:
+    """Lock ``out`` for this sweep (``io.ownership``), creating it or accepting it if it holds
+    a sweep; returns the lock, held while the sweep runs."""
     out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise CaseError(f"--out {str(out)!r} exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not (out / "members").is_dir():
-        raise CaseError(f"--out {str(out)!r} holds files that are not a sweep; choose another "
-                        f"directory")
+    lock = claim(out, force=force, accept=is_sweep_dir)
     try:
-        (out / "members").mkdir(parents=True, exist_ok=True)
+        (out / "members").mkdir(exist_ok=True)
         (out / "logs").mkdir(exist_ok=True)
     except OSError as error:
-        raise CaseError(f"--out {str(out)!r} cannot be created: {error.strerror}") from None
+        lock.release()
+        raise CaseError(f"--out {str(out)!r} cannot be written: {error.strerror}") from None
     (out / STOP_FILE).unlink(missing_ok=True)
-    return out
+    return lock
 
 
 def refusal(member: Member, base: Path) -> str | None:
@@ -72,11 +78,20 @@ def _dotted(table: dict, key: str) -> Any:
 def run_sweep(path: Path, out: Path, *, workers: int | None = None,
               threads_per_worker: int | None = None, scheduler: str | None = None,
               overrides: dict[str, Any] | None = None, progress: bool = True,
-              member_figures: bool = True) -> dict:
-    """Run the sweep of ``path`` into ``out``; returns sweep.json's content."""
+              member_figures: bool = True, force: bool = False) -> dict:
+    """Run the sweep of ``path`` into ``out`` (``force``: deleting what it held); returns
+    sweep.json's content."""
     sweep, base = load_sweep(path, overrides)
     members = expand(sweep, base)
-    out = prepare_sweep_dir(out)
+    out = Path(out)
+    with prepare_sweep_dir(out, force):
+        return _run_members(sweep, base, members, Path(path), out, workers, threads_per_worker,
+                            scheduler, progress, member_figures)
+
+
+def _run_members(sweep: Sweep, base: Path, members: list[Member], path: Path, out: Path,
+                 workers: int | None, threads_per_worker: int | None, scheduler: str | None,
+                 progress: bool, member_figures: bool) -> dict:
     outcomes: dict[str, dict] = {}
     for member in members:
         reason = refusal(member, base)
@@ -98,7 +113,7 @@ def run_sweep(path: Path, out: Path, *, workers: int | None = None,
     rows = [member_row(m.id, values[m.id], out / "members" / m.id, outcomes.get(m.id, {}),
                        sweep) for m in members]
     best = ranked(rows)
-    header = {"name": sweep.name, "sweep_file": str(Path(path).resolve()), "base": str(base),
+    header = {"name": sweep.name, "sweep_file": str(path.resolve()), "base": str(base),
               "design": sweep.design, "parameters": sweep.parameter_names(),
               "metrics": sweep.metrics.columns(), "targets": [t.model_dump() for t in
                                                               sweep.targets],

@@ -18,6 +18,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from ..case import (Case, CaseError, Section, _models_in, format_validation_error, parse_case,
                     read_case_table, read_toml)
+from ..sections import validate_strictly
 
 Design = Literal["grid", "one-at-a-time", "latin-hypercube", "members"]
 
@@ -184,7 +185,7 @@ def load_sweep(path: Path, overrides: dict[str, Any] | None = None) -> tuple[Swe
     path = Path(path)
     raw = read_toml(path, "sweep file")
     try:
-        sweep = Sweep.model_validate(raw)
+        sweep = validate_strictly(Sweep, raw)
     except ValidationError as error:
         raise CaseError(f"sweep file {str(path)!r} is not a valid sweep:\n"
                         f"{format_validation_error(error, Sweep)}") from None
@@ -201,7 +202,33 @@ def load_sweep(path: Path, overrides: dict[str, Any] | None = None) -> tuple[Swe
         raise CaseError(f"{', '.join(both)}: both in [set] and varied by the design; "
                         f"keep each key in one place")
     check_measured(sweep.metrics, base_case(sweep, base))
+    check_values(sweep, base)
     return sweep, base
+
+
+def trial_values(sweep: Sweep) -> list[tuple[str, Any]]:
+    """Every value the design gives each parameter: a list's entries, a range's ends, each
+    member's values."""
+    if sweep.design == "members":
+        return [item for member in sweep.members for item in member.items()]
+    return [(key, value) for key, values in sweep.parameters.items()
+            for value in ((values.min, values.max) if isinstance(values, Range) else values)]
+
+
+def check_values(sweep: Sweep, base: Path) -> None:
+    """Set each parameter's values alone on the base case with ``[set]``: a value refused on
+    its own (a key the base case has not, a wrong type, a value out of its range) refuses the
+    sweep, naming the key, before any member runs; one refused only beside other values (C
+    at or above C_star) fails its members alone."""
+    for key, value in trial_values(sweep):
+        try:
+            validate_strictly(Case, read_case_table(base, {**sweep.set, key: value}))
+        except ValidationError as error:
+            own = [line for line in format_validation_error(error).splitlines()
+                   if line.split(":")[0] == key]
+            if own:
+                raise CaseError(f"the base case {str(base)!r} cannot take {key} = {value!r}:\n"
+                                + "\n".join(own)) from None
 
 
 def base_case(sweep: Sweep, base: Path) -> Case:

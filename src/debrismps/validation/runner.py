@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..io.files import write_json
-from ..run import prepare_output
+from ..io.ownership import claim
 from . import dam_break, hydrostatic, operators, poiseuille, sliding_layer, uniform_flow
 from ..case import CaseError
 
@@ -26,13 +26,14 @@ def run_validation(out: Path, only: list[str] | None = None, force: bool = False
     unknown = [n for n in names if n not in CASES]
     if unknown:
         raise CaseError(f"--only {' '.join(unknown)}: unknown case; choose from {', '.join(CASES)}")
-    out = prepare_output(out, force)
+    out = Path(out)
     report: list[dict] = []
-    for name in names:
-        result = CASES[name](out, progress=progress).as_dict()
-        report.append(result)
-        write_json(out / "validation.json", {"cases": report})
-        mark = "pass" if result["passed"] else "FAIL"
-        print(f"{mark}  {name:<12} {result['metric']}: {result['value']:.4g} "
-              f"(tolerance {result['tolerance']:.3g})  figure {result['figure']}")
+    with claim(out, force=force):
+        for name in names:
+            result = CASES[name](out, progress=progress).as_dict()
+            report.append(result)
+            write_json(out / "validation.json", {"cases": report})
+            mark = "pass" if result["passed"] else "FAIL"
+            print(f"{mark}  {name:<12} {result['metric']}: {result['value']:.4g} "
+                  f"(tolerance {result['tolerance']:.3g})  figure {result['figure']}")
     return report
