@@ -30,9 +30,11 @@ from .solver.schedules import TIME_TOLERANCE, SpecifiedTimes, TimeInterval
 from .solver.simulation import Outcome, Simulation
 
 
-def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None) -> None:
+def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None,
+                identity: dict) -> None:
     """The output writers of ``[output]`` and ``[measurements]``, in the order they write at
-    one time: the checkpointer last, so that a checkpoint at t follows every row at t."""
+    one time: the checkpointer last, so that a checkpoint at t follows every row at t, with
+    the case's ``identity`` (``case_identity``)."""
     o, m = case.output, case.measurements
     d0 = case.particles.d0
     interval = o.timeseries_interval or o.interval / 10
@@ -51,8 +53,8 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
     if m.planview_times:
         sim.add_output("planviews", PlanViews(out / "planview", SpecifiedTimes(m.planview_times)))
     sim.add_output("checkpointer", Checkpointer(
-        out, TimeInterval(o.checkpoint_interval or 10 * o.interval), case_json(case),
-        o.checkpoints_kept))
+        out, TimeInterval(o.checkpoint_interval or 10 * o.interval),
+        json.dumps(identity, sort_keys=True), o.checkpoints_kept))
 
 
 # Keys a resumed run may change: how long it runs and what it writes, not the physics.
@@ -62,10 +64,6 @@ RESUMABLE_CHANGES = ("time", "output")
 def case_identity(case: Case) -> dict:
     """What identifies a case: every value, and the content of every data file it names."""
     return {**case.model_dump(mode="json"), "data_files": data_files(case.model_dump())}
-
-
-def case_json(case: Case) -> str:
-    return json.dumps(case_identity(case), sort_keys=True)
 
 
 def check_resumable(case: Case, data: dict, out: Path) -> None:
@@ -153,13 +151,14 @@ def _already_completed(case: Case, out: Path, at: float) -> dict | None:
 
 def _run(case: Case, stepper, out: Path, resumed: dict | None, progress: bool, figures: bool,
          case_file: Path | None) -> dict:
-    write_json(out / "case.json", case_identity(case))
+    identity = case_identity(case)
+    write_json(out / "case.json", identity)
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
                      max_particles=2 * estimate_particles(case), progress=display,
                      wall_time_before_s=resumed["wall_time_s"] if resumed else 0.0,
                      resumed=resumed is not None)
-    add_outputs(sim, case, out, resumed["time"] if resumed else None)
+    add_outputs(sim, case, out, resumed["time"] if resumed else None, identity)
     summary: dict = {}
     made_by = provenance(case, case_file)
     if resumed:
