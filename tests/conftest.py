@@ -22,7 +22,7 @@ from debrismps.operators import KernelConstants  # noqa: E402
 # the suite; "fuzz-long" (--hypothesis-profile=fuzz-long), a longer one with new examples.
 settings.register_profile("ci", max_examples=100, derandomize=True, deadline=None,
                           database=None, suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("fuzz-long", max_examples=1500, deadline=None,
+settings.register_profile("fuzz-long", max_examples=10_000, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("ci")
 

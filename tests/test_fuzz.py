@@ -1,7 +1,8 @@
 """Fuzzing what a user writes: case files, sweep files and ``--set`` lines built from the real
 schema with wrong, extreme and mixed-up values (hypothesis). Each must be either accepted and
 able to take a step, or refused with exit code 2 and a message; anything else (a traceback,
-another exit code) is a failure that hypothesis shrinks to its smallest example.
+another exit code) is a failure that hypothesis shrinks to its smallest example. An accepted
+case file must moreover have taken no boolean for a number, nor a number for a boolean.
 
 The command line runs as a user types it (``main``); only the run itself is replaced by one
 step of the case's stepper (``one_step``), on the CPU (the CUDA backend's step is
@@ -17,6 +18,7 @@ search, with new random examples each time:
 import contextlib
 import io
 import math
+import typing
 from pathlib import Path
 from unittest import mock
 
@@ -24,7 +26,7 @@ import tomli_w
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from debrismps.case import Case, _models_in, estimate_particles, read_case_table
+from debrismps.case import Case, _models_in, estimate_particles, load_case, read_case_table
 from debrismps.cli import main
 
 EXAMPLES = Path(__file__).parent.parent / "examples"
@@ -156,19 +158,51 @@ def toml_text(table: dict) -> str:
     return tomli_w.dumps(table)
 
 
-def written_base(data, factory, what: str, change=lambda table: table) -> tuple[dict, Path]:
-    """One of the bases, drawn, and the case file of ``change(base)`` in a new directory."""
+def written_base(data, factory, what: str,
+                 change=lambda table: table) -> tuple[dict, dict, Path]:
+    """One of the bases, drawn, ``change(base)`` and its case file in a new directory."""
     base = BASES[data.draw(st.sampled_from(sorted(BASES)), label="base")]
+    table = change(base)
     path = factory.mktemp(what) / "case.toml"
-    path.write_text(toml_text(change(base)), encoding="utf-8")
-    return base, path
+    path.write_text(toml_text(table), encoding="utf-8")
+    return base, table, path
+
+
+def leaf_types(annotation) -> set[type]:
+    """The types a field's annotation admits as a scalar (through unions, Annotated, Literal
+    and containers)."""
+    if isinstance(annotation, type):
+        return {annotation}
+    args = typing.get_args(annotation)
+    if typing.get_origin(annotation) is typing.Literal:
+        return {type(a) for a in args}
+    return {t for a in args for t in leaf_types(a)}
+
+
+def types_kept(table: dict, case_file: Path) -> None:
+    """An accepted case took no boolean for a number and no number for a boolean."""
+    case = load_case(case_file)
+    for section, written in table.items():
+        if not isinstance(written, dict):
+            continue
+        fields = type(getattr(case, section)).model_fields
+        for key, value in written.items():
+            kinds = leaf_types(fields[key].annotation)
+            if isinstance(value, bool):
+                assert bool in kinds, (section, key, value)
+            elif isinstance(value, (int, float)):
+                assert kinds & {int, float}, (section, key, value)
 
 
 @given(data=st.data())
 def test_fuzzed_case_files(tmp_path_factory, data):
-    _, case_file = written_base(data, tmp_path_factory, "case", lambda b: mutated(b, data))
-    judge(*outcome(["run", str(case_file), "--out", str(case_file.parent / "out"), "--quiet",
-                    "--no-figures"]))
+    _, table, case_file = written_base(data, tmp_path_factory, "case",
+                                       lambda base: mutated(base, data))
+    code, err = outcome(["run", str(case_file), "--out", str(case_file.parent / "out"),
+                         "--quiet", "--no-figures"])
+    judge(code, err)
+    if code == 0:
+        types_kept(table, case_file)
 
 
 def assignment(data, base: dict) -> str:
@@ -191,7 +225,7 @@ def assignment(data, base: dict) -> str:
 
 @given(data=st.data())
 def test_fuzzed_set_lines(tmp_path_factory, data):
-    base, case_file = written_base(data, tmp_path_factory, "set")
+    base, _, case_file = written_base(data, tmp_path_factory, "set")
     sets = [item for _ in range(data.draw(st.integers(1, 3)))
             for item in ("--set", assignment(data, base))]
     judge(*outcome(["run", str(case_file), "--out", str(case_file.parent / "out"), "--quiet",
@@ -260,7 +294,7 @@ def members_step_once(sweep, base, members, *args) -> dict:
 
 @given(data=st.data())
 def test_fuzzed_sweep_files(tmp_path_factory, data):
-    base, base_file = written_base(data, tmp_path_factory, "sweep")
+    base, _, base_file = written_base(data, tmp_path_factory, "sweep")
     sweep_file = base_file.with_name("sweep.toml")
     sweep_file.write_text(toml_text(sweep_table(data, base_file, base)), encoding="utf-8")
     with mock.patch("debrismps.sweep.runner._run_members", members_step_once):

@@ -430,7 +430,8 @@ def data_files(table: dict) -> dict[str, dict[str, str]]:
     each one's path and the SHA-256 of its content ("missing" where it cannot be read)."""
     found = {}
     for section, key in FILE_KEYS:
-        path = (table.get(section) or {}).get(key)
+        values = table.get(section)
+        path = values.get(key) if isinstance(values, dict) else None
         if isinstance(path, str):
             found[f"{section}.{key}"] = {"path": path, "sha256": file_digest(Path(path))}
     return found

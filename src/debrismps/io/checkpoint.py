@@ -62,7 +62,10 @@ def write_checkpoint(out: Path, stepper, case_json: str, keep: int = 3,
 
 def _verify(path: Path, data: dict) -> None:
     """Read ``path`` back whole and compare it with what was meant to be written."""
-    written = read_checkpoint(path)
+    try:
+        written = read_checkpoint(path)
+    except Unreadable as error:
+        raise OSError(f"checkpoint {path} does not read back: {error}") from None
     if set(written) != set(data) or not all(
             np.array_equal(written[k], np.asarray(v)) for k, v in data.items()):
         raise OSError(f"checkpoint {path} does not read back as written")
