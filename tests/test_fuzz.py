@@ -74,7 +74,7 @@ def near(value) -> st.SearchStrategy:
     """Values close to a valid one: scaled, of the other numeric type, in a list, as text."""
     if isinstance(value, bool):
         return st.sampled_from([not value, int(value), str(value).lower()])
-    if isinstance(value, (int, float)):
+    if isinstance(value, (int, float)) and math.isfinite(value):
         return st.one_of(st.sampled_from([int(value), float(value), -value, [value],
                                           str(value)]),
                          st.floats(0.25, 4.0).map(lambda f: value * f))
@@ -238,7 +238,8 @@ def own_keys(base: dict) -> list[str]:
 
 
 def sweep_table(data, base_file: Path, base: dict) -> dict:
-    table: dict = {"base": str(base_file)}
+    table: dict = {"base": data.draw(st.sampled_from([str(base_file)] * 8 + [
+        base_file.name, "", "\x00", str(base_file.parent), "missing.toml"]), label="base file")}
     table["design"] = data.draw(st.sampled_from(["grid", "one-at-a-time", "latin-hypercube",
                                                  "members", "random", 3]), label="design")
     keys = st.sampled_from(KEYS + JUNK_KEYS)

@@ -45,6 +45,7 @@ TABLE = [
     ("bool-for-number", swap(FLUME, "velocity = 1.0", "velocity = true"), {}, [], "inflow.velocity: Input should be a valid number"),
     ("number-for-bool", swap(DAM, "[output]", "[output]\nsnapshots = 1"), {}, [], "output.snapshots: Input should be a valid boolean"),
     ("set-bool-for-number", None, {}, ["--set", "particles.d0=true"], "particles.d0: Input should be a valid number"),
+    ("hydrograph-nul-byte", swap(FLUME, "discharge = 0.0035", 'hydrograph = "q\\u0000.csv"'), {}, [], "inflow.hydrograph = 'q\\x00.csv' is not a path"),
     ("hydrograph-typo-in-line-1", swap(FLUME, "discharge = 0.0035", 'hydrograph = "q.csv"'),
      {"q.csv": "0,0.001x\n1,0.002\n"}, [], "q.csv:1: expected two numbers"),
     ("hydrograph-after-the-run", swap(FLUME, "discharge = 0.0035", 'hydrograph = "q.csv"'),

@@ -476,7 +476,11 @@ def read_case_table(path: str | os.PathLike, overrides: dict[str, Any] | None = 
     for section, key in FILE_KEYS:
         table = raw.get(section)
         if isinstance(table, dict) and isinstance(table.get(key), str):
-            table[key] = str((path.parent / table[key]).resolve())
+            try:
+                table[key] = str((path.parent / table[key]).resolve())
+            except (OSError, ValueError) as error:  # a NUL byte, a loop of links
+                raise CaseError(f"case file {str(path)!r}: {section}.{key} = {table[key]!r} is "
+                                f"not a path: {error}") from None
     return raw
 
 

@@ -191,8 +191,12 @@ def load_sweep(path: Path, overrides: dict[str, Any] | None = None) -> tuple[Swe
                         f"{format_validation_error(error, Sweep)}") from None
     if overrides:
         sweep = sweep.model_copy(update={"set": {**sweep.set, **overrides}})
-    base = (path.parent / sweep.base).resolve()
-    if not base.is_file():
+    try:
+        base = (path.parent / sweep.base).resolve()
+        found = base.is_file()
+    except (OSError, ValueError):  # a NUL byte, a loop of links
+        base, found = sweep.base, False
+    if not found:
         raise CaseError(f"sweep file {str(path)!r}: base = {sweep.base!r} is not a file "
                         f"({base})")
     for key in [*sweep.set, *sweep.parameter_names()]:
