@@ -30,6 +30,7 @@ TABLE = [
     ("zero-length", swap(DAM, "length = 0.6 ", "length = 0.0 "), {}, [], "geometry.length"),
     ("slope-90", swap(DAM, "slope_deg = 0.0", "slope_deg = 90.0"), {}, [], "less than 90"),
     ("fluid-outside", swap(DAM, "column_length = 0.1 ", "column_length = 0.9 "), {}, [], "inside the tank"),
+    ("vanishing-d0", swap(DAM, "d0 = 0.01 ", "d0 = 1e-200 "), {}, [], "gives about inf particles"),
     ("too-large", swap(DAM, "d0 = 0.01 ", "d0 = 0.00002 "), {}, [], "GiB"),
     ("bad-law", swap(DAM, 'law = "newtonian"', 'law = "bingham"'), {}, [], "does not match any of the expected tags"),
     ("bad-choice", swap(DAM, "sound_speed = 22.0", 'sound_speed = 22.0\npressure_gradient = "avg"'), {}, [], "numerics.pressure_gradient"),

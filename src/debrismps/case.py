@@ -16,6 +16,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 from pydantic import (BaseModel, Discriminator, Field, PrivateAttr, Tag, ValidationError,
                       model_validator)
 
@@ -292,7 +293,7 @@ class Case(Section):
                              f"the run")
         d0 = self.particles.d0
         width = round(g.width / d0) * d0
-        depth = hydrograph.peak / (self.inflow.velocity * width)
+        depth = hydrograph.peak / self.inflow.velocity / width  # inf, not an error, at 1e-300
         if depth > g.side_wall_height:
             raise ValueError(f"the inflow is {depth:.4g} m deep (discharge {hydrograph.peak:.4g} "
                              f"m^3/s at {self.inflow.velocity} m/s over {width:.4g} m), deeper than "
@@ -490,30 +491,38 @@ BYTES_PER_PARTICLE = 1200  # state, scratch, stress tensors and a neighbour list
 WALL_LAYERS = 3
 
 
-def estimate_particles(case: Case) -> int:
-    """Fluid plus wall particles, from the geometry, without building anything."""
+def estimate_particles(case: Case) -> float:
+    """Fluid plus wall particles, from the geometry, without building anything. Counted in
+    floats from sizes in units of d0, so that a vanishing d0 gives an infinite count (refused
+    by ``check_memory``), not an overflow."""
     g = case.geometry
     d0 = case.particles.d0
+
+    def across(length: float) -> float:  # particles along a length, as the builders round
+        return float(np.rint(length / d0))
+
+    def volume(cubic_metres: float) -> float:
+        return float(np.rint(cubic_metres / d0 / d0 / d0))
+
     fx, fy, fz = g.fluid_box()
-    fluid = round(fx / d0) * round(fy / d0) * round(fz / d0)
+    fluid = across(fx) * across(fy) * across(fz)
     t = WALL_LAYERS * d0
     if g.type == "flume":
         inflow = case.inflow
         depth = (inflow.depth if inflow.depth is not None
-                 else (inflow.discharge or 0.1) / (inflow.velocity * g.width))
+                 else (inflow.discharge or 0.1) / inflow.velocity / g.width)
         depth = max(depth, g.initial_depth)
-        fluid = round(g.length * g.width * min(depth, g.side_wall_height) / d0**3)
-        t = WALL_LAYERS * d0
-        walls = round(g.length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height) / d0**3)
-        return int(fluid + walls)
+        fluid = volume(g.length * g.width * min(depth, g.side_wall_height))
+        walls = volume(g.length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height))
+        return fluid + walls
     if g.type in ("channel", "slope_layer"):
         plates = 2 if g.type == "channel" else 1
-        walls = plates * round(g.length / d0) * round(g.width / d0) * WALL_LAYERS
+        walls = plates * across(g.length) * across(g.width) * WALL_LAYERS
     else:
         wy = 0.0 if g.periodic_y else 2 * t
         outer = (g.length + 2 * t) * (g.width + wy) * (g.height + t)
-        walls = round((outer - g.length * g.width * g.height) / d0 ** 3)
-    return int(fluid + walls)
+        walls = volume(outer - g.length * g.width * g.height)
+    return fluid + walls
 
 
 def available_memory() -> int:

@@ -155,7 +155,7 @@ def _run(case: Case, stepper, out: Path, resumed: dict | None, progress: bool, f
     write_json(out / "case.json", identity)
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)
     sim = Simulation(stepper, case.time.end_time, max_speed=case.numerics.sound_speed,
-                     max_particles=2 * estimate_particles(case), progress=display,
+                     max_particles=int(2 * estimate_particles(case)), progress=display,
                      wall_time_before_s=resumed["wall_time_s"] if resumed else 0.0,
                      resumed=resumed is not None)
     add_outputs(sim, case, out, resumed["time"] if resumed else None, identity)
