@@ -2,8 +2,11 @@
 identity, damaged checkpoints passed over, a completed run left as it is, and a hydrograph
 read as written (docs/checkpoints.md)."""
 
+import contextlib
+import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -14,7 +17,7 @@ import numpy as np
 import pytest
 
 from debrismps.boundaries.hydrograph import Hydrograph
-from debrismps.case import CaseError
+from debrismps.case import CaseError, load_case
 from debrismps.cli import main
 from debrismps.io.checkpoint import checkpoints, read_checkpoint, write_checkpoint
 from debrismps.io.ownership import LOCK_FILE, claim
@@ -29,8 +32,6 @@ SHORT = ["--end-time", "0.03", "--set", "output.interval=0.005",
 
 def run(*args) -> tuple[int, str, str]:
     """``debrismps ARGS`` in this process: exit code, stdout, stderr."""
-    import contextlib
-    import io
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
@@ -58,7 +59,6 @@ def short_run(tmp_path_factory):
 
 
 def copy_of(run_dir: Path, target: Path) -> Path:
-    import shutil
     shutil.copytree(run_dir, target)
     return target
 
@@ -241,7 +241,6 @@ def test_no_intact_checkpoint_exits_2_naming_them(short_run, tmp_path):
 
 def test_a_checkpoint_torn_while_written_never_takes_a_checkpoints_name(short_run, tmp_path,
                                                                         monkeypatch):
-    from debrismps.case import load_case
     from debrismps.solver.backends import make_stepper
     stepper = make_stepper(load_case(DAM))
     directory = tmp_path / "run"
@@ -365,6 +364,5 @@ def test_profiles_refuses_a_figure_it_cannot_write(tmp_path, png, words):
 
 
 def test_a_flume_narrower_than_a_particle_is_refused():
-    from debrismps.case import load_case
     with pytest.raises(CaseError, match="geometry.width"):
         load_case(EXAMPLES / "flume_water.toml", {"geometry.width": 0.002})

@@ -31,8 +31,7 @@ LOCK_FILE = ".lock"
 class DirectoryLock:
     """An exclusive lock of a directory, released by ``release`` or at the process's end."""
 
-    def __init__(self, directory: Path, descriptor: int):
-        self.directory = directory
+    def __init__(self, descriptor: int):
         self._descriptor: int | None = descriptor
 
     def release(self) -> None:
@@ -100,7 +99,7 @@ def claim(directory: Path, *, option: str = "--out", force: bool = False,
         raise CaseError(f"{shown} is in use by {holder(directory)}: a directory belongs to "
                         f"one run at a time; wait for it to end or choose another "
                         f"directory") from None
-    lock = DirectoryLock(directory, descriptor)
+    lock = DirectoryLock(descriptor)
     try:
         _sign(descriptor)
         if force:
