@@ -33,6 +33,25 @@ def test_sliding_layer_on_each_bed(bed, tmp_path):
     assert (tmp_path / result.figure).stat().st_size > 1000
 
 
+def test_closed_tank_wall_loads(tmp_path):
+    # docs/walls.md: the loads within their tolerances (bed 2 %, each vertical wall's force and
+    # centre of pressure 5 %). The pressure in the columns next to the walls is 15-31 % high
+    # with today's wall rules: the case fails on it, which is the wall model's to mend (its
+    # figures are in the details and in docs/walls.md).
+    from debrismps.validation import closed_tank
+    result = closed_tank.run(tmp_path, progress=False)
+    d = result.details
+    assert d["status"] == "completed"
+    assert d["bed_error"] <= closed_tank.BED_TOLERANCE, d
+    for name, wall in d["walls"].items():
+        assert wall["force_error"] <= closed_tank.TOLERANCE, (name, wall)
+        assert wall["centre_error"] <= closed_tank.TOLERANCE, (name, wall)
+    assert set(d["column_errors"]) == {"wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max",
+                                       "corners"}
+    assert result.value >= max(d["column_errors"].values())
+    assert (tmp_path / result.figure).stat().st_size > 1000
+
+
 def test_validate_command_writes_report(tmp_path):
     assert main(["validate", "--out", str(tmp_path / "v"), "--only", "operators", "--quiet"]) == 0
     report = json.loads((tmp_path / "v" / "validation.json").read_text())["cases"]

@@ -248,6 +248,11 @@ class Output(Section):
     snapshots: bool = True
     checkpoint_interval: float | None = Field(None, gt=0)  # s; default 10 x interval
     checkpoints_kept: int = Field(3, ge=1, le=100)
+    # forces.csv: the force and moment on each named wall (analysis.wall_loads; CPU backend),
+    # the mean of the steps sampled in each time-series interval
+    wall_forces: bool = False
+    wall_force_every: int = Field(5, ge=1)  # sample every this many steps (docs/walls.md: cost)
+    moment_point: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m; the moments are about it
 
 
 class Case(Section):
@@ -266,6 +271,15 @@ class Case(Section):
     bed: Bed | None = None
     measurements: Measurements = Measurements()
     _hydrograph: Any = PrivateAttr(None)  # the inflow's, read once when the case is checked
+
+    @model_validator(mode="after")
+    def _wall_forces_on_the_cpu(self):
+        if self.output.wall_forces and self.numerics.backend != "cpu":
+            raise ValueError(f'output.wall_forces = true: the wall loads are measured on the CPU '
+                             f'backend only (docs/walls.md), not numerics.backend = '
+                             f'"{self.numerics.backend}"; run on "cpu" or set '
+                             f'output.wall_forces = false')
+        return self
 
     @model_validator(mode="after")
     def _bed_law_on_a_free_slip_bed(self):

@@ -23,7 +23,8 @@ from .io.checkpoint import (Checkpointer, checkpoint_case, checkpoint_data, chec
                             intact_checkpoint, restore)
 from .io.files import read_json, write_json
 from .io.ownership import accept_any, claim, empty_only
-from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries,
+from .analysis.wall_loads import WallLoads
+from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries, WallForces,
                          boundary_reports)
 from .progress import ProgressDisplay
 from .solver.schedules import TIME_TOLERANCE, SpecifiedTimes, TimeInterval
@@ -52,9 +53,26 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
                                             m.profile_station, d0, top, resumed_at))
     if m.planview_times:
         sim.add_output("planviews", PlanViews(out / "planview", SpecifiedTimes(m.planview_times)))
+    loads = wall_loads_of(sim.stepper)
+    if loads is not None:
+        sim.add_output("wall_forces", WallForces(out / "forces.csv", TimeInterval(interval), loads,
+                                                 loads.present, resumed_at))
     sim.add_output("checkpointer", Checkpointer(
         out, TimeInterval(o.checkpoint_interval or 10 * o.interval),
         json.dumps(identity, sort_keys=True), o.checkpoints_kept))
+
+
+def observe_walls(case: Case, stepper) -> None:
+    """With ``output.wall_forces``, the stepper's named walls' loads, observed from the start
+    (before a resume restores their sums)."""
+    o = case.output
+    if o.wall_forces:
+        WallLoads.attached_to(stepper, o.wall_force_every, o.moment_point)
+
+
+def wall_loads_of(stepper) -> WallLoads | None:
+    return next((o for o in getattr(stepper, "pass_observers", ()) if isinstance(o, WallLoads)),
+                None)
 
 
 # Keys a resumed run may change: how long it runs and what it writes, not the physics.
@@ -119,6 +137,7 @@ def run_case(case: Case, out: Path, *, force: bool = False, progress: bool = Tru
     with claim(out, option="--resume" if resume else "--out", force=force and not resume,
                accept=accept_any if resume else empty_only):
         stepper = make_stepper(case)
+        observe_walls(case, stepper)
         resumed = None
         if resume:
             found, data = resume_point(stepper, out)
@@ -208,6 +227,8 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
         "phase_seconds": counters.phase_seconds,
         "rheology": stepper.rheology.report(),
         **{force.name: force.report() for force in stepper.forces},
+        **({"wall_forces": sim.outputs["wall_forces"].report()}
+           if "wall_forces" in sim.outputs else {}),
         "kernel": {"d0": stepper.kernel.d0, "re": stepper.kernel.re, "n0": stepper.kernel.n0,
                    "lambda": stepper.kernel.lam},
         "machine": {"cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),

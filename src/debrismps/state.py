@@ -9,6 +9,8 @@ from numba import njit, prange
 
 from .kinds import KIND_NAMES, Kind
 
+NO_WALL = -1  # ``ParticleState.wall`` of a particle that is not a wall's
+
 
 @njit(parallel=True, cache=True)
 def _gather(source, index, out):
@@ -37,9 +39,13 @@ class ParticleState:
     pressure: np.ndarray  # (N,) float64, Pa
     number_density: np.ndarray  # (N,) float64
     id: np.ndarray  # (N,) int64, stable identity across reordering
+    wall: np.ndarray  # (N,) int32, which named wall a wall particle belongs to, else NO_WALL
 
     @classmethod
-    def from_arrays(cls, position, kind, normal=None, velocity=None, first_id: int = 0):
+    def from_arrays(cls, position, kind, normal=None, velocity=None, first_id: int = 0,
+                    wall=None):
+        """Particles at ``position`` of ``kind``; ``wall``: one index into the geometry's
+        wall names (``geometry.wall_names``) for every particle, or NO_WALL."""
         n = len(position)
         position = np.ascontiguousarray(position, dtype=np.float64).reshape(n, 3)
         return cls(
@@ -52,6 +58,8 @@ class ParticleState:
             pressure=np.zeros(n),
             number_density=np.zeros(n),
             id=np.arange(first_id, first_id + n, dtype=np.int64),
+            wall=np.broadcast_to(np.asarray(NO_WALL if wall is None else wall, dtype=np.int32),
+                                 (n,)).copy(),
         )
 
     @classmethod

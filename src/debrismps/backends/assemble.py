@@ -12,7 +12,7 @@ from __future__ import annotations
 from ..boundaries import Inflow, Outflow
 from ..boundaries.bed_friction import BedFriction
 from ..case import Case
-from ..geometry import build
+from ..geometry import build, wall_names
 from ..operators.kernel import KernelConstants
 from ..rheology import Rheology
 from ..rheology.registry import registered_laws
@@ -35,7 +35,7 @@ def assemble(case: Case) -> Parts:
                             n.courant_viscous, n.fixed_dt)
     return Parts(state, domain, KernelConstants.for_lattice(d0, case.particles.re),
                  build_rheology(case), model, limits, boundaries, skin=n.neighbour_skin,
-                 forces=build_forces(case, state))
+                 forces=build_forces(case, state), wall_names=wall_names(case))
 
 
 def build_rheology(case: Case) -> Rheology:

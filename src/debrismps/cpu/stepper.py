@@ -41,6 +41,7 @@ class ExplicitMPS:
         self.body_force = np.asarray(self.model.body_force, dtype=np.float64)
         self.boundaries = list(parts.boundaries)
         self.forces = tuple(parts.forces)
+        self.wall_names = tuple(parts.wall_names)
         self.plan = StepPlan.of(parts, self.rheology, self.boundaries,
                                 self.neighbour_list.cutoff)
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
@@ -57,7 +58,7 @@ class ExplicitMPS:
         return Parts(self.state, self.domain, self.kernel, self.rheology, self.model,
                      self.limits, tuple(self.boundaries),
                      skin=self.neighbour_list.skin / self.kernel.d0, time=self.time,
-                     forces=self.forces)
+                     forces=self.forces, wall_names=self.wall_names)
 
     # --- bookkeeping ------------------------------------------------------------------------
 

@@ -6,9 +6,9 @@ from ..case import Case
 from ..domain import Domain
 from ..kinds import Kind
 from ..state import ParticleState
-from .channel import build_channel
-from .flume import build_flume
-from .tank import build_tank
+from .channel import CHANNEL_WALLS, build_channel
+from .flume import FLUME_WALLS, build_flume
+from .tank import TANK_WALLS, build_tank
 
 
 def build(case: Case) -> tuple[ParticleState, Domain]:
@@ -27,4 +27,13 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
 
 
-__all__ = ["build", "build_tank", "build_channel", "build_flume"]
+def wall_names(case: Case) -> tuple[str, ...]:
+    """The names of the case's walls: ``ParticleState.wall`` of a wall particle indexes them
+    (a name may have no particles, as the y walls of a tank periodic in y)."""
+    kind = case.geometry.type
+    if kind in ("channel", "slope_layer"):
+        return CHANNEL_WALLS
+    return FLUME_WALLS if kind == "flume" else TANK_WALLS
+
+
+__all__ = ["build", "wall_names", "build_tank", "build_channel", "build_flume"]

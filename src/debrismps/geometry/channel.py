@@ -11,6 +11,8 @@ from ..state import ParticleState
 from .lattice import cell_centres, lattice_counts
 from .tank import WALL_LAYERS
 
+CHANNEL_WALLS = ("bed", "lid")  # the plates at z = 0 and z = gap
+
 
 def build_channel(length: float, width: float, gap: float, d0: float,
                   wall: str, upper_plate: bool = True) -> tuple[ParticleState, Domain]:
@@ -24,9 +26,11 @@ def build_channel(length: float, width: float, gap: float, d0: float,
     normals = np.zeros_like(walls)
     normals[: len(lower_plate), 2] = 1.0
     normals[len(lower_plate):, 2] = -1.0
+    wall = np.where(np.arange(len(walls)) < len(lower_plate), 0, 1)
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
-        ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals),
+        ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals,
+                                  wall=wall),
     ])
     margin = (t + 1) * d0
     top = nz * d0 + margin if upper_plate else 3.0 * nz * d0 + margin  # room for a free surface

@@ -17,6 +17,8 @@ from ..state import ParticleState
 from .lattice import cell_centres, lattice_counts
 from .tank import WALL_LAYERS
 
+FLUME_WALLS = ("bed", "wall_y_min", "wall_y_max")  # the bed and the side walls at y = 0, width
+
 
 def build_flume(length: float, width: float, side_wall_height: float, d0: float, x_back: float,
                 bed: str = "noslip", side_walls: str = "slip", initial_depth: float = 0.0,
@@ -46,9 +48,11 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID),
                                   velocity=fluid_velocity),
-        ParticleState.from_arrays(bed_points, np.full(len(bed_points), bed_kind), normal=bed_normal),
-        ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal),
-        ParticleState.from_arrays(right, np.full(len(right), side_kind), normal=right_normal),
+        ParticleState.from_arrays(bed_points, np.full(len(bed_points), bed_kind), normal=bed_normal,
+                                  wall=0),
+        ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal, wall=1),
+        ParticleState.from_arrays(right, np.full(len(right), side_kind), normal=right_normal,
+                                  wall=2),
     ])
     margin = (t + 1) * d0
     lower = (first * d0 - margin, -t * d0 - margin, -t * d0 - margin)

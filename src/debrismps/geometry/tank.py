@@ -15,10 +15,16 @@ from ..state import ParticleState
 from .lattice import cell_centres, lattice_counts
 
 WALL_LAYERS = 3
+# The tank's named walls (``ParticleState.wall`` indexes them); the faces x-, x+, y-, y+, z-
+# of ``wall_faces`` are walls 1, 2, 3, 4, 0.
+TANK_WALLS = ("bed", "wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max")
+FACE_WALL = np.array([1, 2, 3, 4, 0, -1])
 
 
-def wall_normals(position: np.ndarray, inner_upper: np.ndarray, walled: tuple[bool, ...]) -> np.ndarray:
-    """Unit normal into the fluid of the wall face each wall particle lies behind.
+def wall_faces(position: np.ndarray, inner_upper: np.ndarray,
+               walled: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """(unit normal into the fluid, face index) of the wall face each wall particle lies
+    behind.
 
     ``walled`` says which of the six faces (x-, x+, y-, y+, z-, z+) carry a wall. A particle in
     a corner takes the face it lies deepest behind.
@@ -32,7 +38,7 @@ def wall_normals(position: np.ndarray, inner_upper: np.ndarray, walled: tuple[bo
     axis = face // 2
     sign = np.where(face % 2 == 0, 1.0, -1.0)
     normals[np.arange(len(position)), axis] = sign
-    return normals
+    return normals, face
 
 
 def build_tank(length: float, width: float, height: float,
@@ -51,12 +57,13 @@ def build_tank(length: float, width: float, height: float,
     walls = shell[~interior]
     wall_kind = Kind.WALL_SLIP if wall == "slip" else Kind.WALL_NOSLIP
     inner_upper = np.array([nx * d0, ny * d0, np.inf])
-    normals = wall_normals(walls, inner_upper, (True, True, not periodic_y, not periodic_y,
-                                                True, False))
+    normals, faces = wall_faces(walls, inner_upper, (True, True, not periodic_y, not periodic_y,
+                                                     True, False))
 
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
-        ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals),
+        ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals,
+                                  wall=FACE_WALL[faces]),
     ])
     margin = (t + 1) * d0
     lower = (-margin, 0.0 if periodic_y else -margin, -margin)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-VERSION = 1
+VERSION = 2  # 2: the particles' ``wall`` (which named wall)
 PATTERN = "checkpoint_*.npz"
 
 
@@ -86,7 +86,14 @@ def sections(stepper) -> dict[str, dict]:
              "rheology": stepper.rheology.checkpoint_state()}
     for number, boundary in enumerate(stepper.boundaries):
         found[f"boundary{number}"] = boundary.checkpoint_state()
+    for observer in _kept_observers(stepper):
+        found[observer.name] = observer.checkpoint_state()
     return found
+
+
+def _kept_observers(stepper) -> list:
+    """The stepper's pass observers that keep a state across steps (``analysis.wall_loads``)."""
+    return [o for o in getattr(stepper, "pass_observers", ()) if hasattr(o, "checkpoint_state")]
 
 
 def checkpoint_data(stepper) -> dict[str, np.ndarray]:
@@ -107,6 +114,8 @@ def restore(stepper, data: dict) -> None:
     stepper.rheology.restore_state(section.get("rheology", {}))
     for number, boundary in enumerate(stepper.boundaries):
         boundary.restore_state(section.get(f"boundary{number}", {}))
+    for observer in _kept_observers(stepper):
+        observer.restore_state(section.get(observer.name, {}))
 
 
 class Checkpointer:

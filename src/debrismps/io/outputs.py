@@ -2,6 +2,7 @@
 
 Each is called with the simulation when its schedule is due and closed at the end:
 ``TimeSeries`` (timeseries.csv), ``Gauges`` (gauges.csv), ``Profiles`` (profiles.csv),
+``WallForces`` (forces.csv),
 ``PlanViews`` (planview/t_*.npz), ``Snapshots`` (VTU + PVD for ParaView); the checkpointer is
 ``io.checkpoint.Checkpointer``. With ``resume_after`` a writer keeps what an earlier segment of
 the run wrote up to that time and continues after it.
@@ -15,9 +16,10 @@ import numpy as np
 
 from ..analysis.front import front_position
 from ..analysis.gauges import gauge_reading, velocity_profile
+from ..analysis.wall_loads import COMPONENTS
 from ..kinds import Kind
 from .snapshots import SnapshotWriter
-from .timeseries import TimeSeriesWriter
+from .timeseries import TimeSeriesWriter, read_timeseries
 
 TIMESERIES_COLUMNS = ["t", "step", "dt", "n_fluid", "n_wall", "n_inlet", "released",
                       "outflow", "removed_outside", "max_speed", "kinetic_energy", "front_x"]
@@ -74,6 +76,49 @@ class TimeSeries(CsvOutput):
     def __call__(self, sim) -> None:
         self.writer.append(measure(sim, sim.time - self.last_time))
         self.last_time = sim.time
+
+
+class WallForces(CsvOutput):
+    """forces.csv: the force and moment on each named wall that has particles, N and N m, the
+    mean over the steps ``loads`` (``analysis.wall_loads.WallLoads``) sampled since the last
+    row; ``samples`` says how many (a row with none, as at the start time, holds NaN)."""
+
+    def __init__(self, path: Path, schedule, loads, walls: list[int],
+                 resume_after: float | None = None):
+        self.loads = loads
+        self.walls = [(w, loads.names[w]) for w in walls]
+        self.columns = ["t", "samples"] + [f"{name}_{c}" for _, name in self.walls
+                                           for c in COMPONENTS]
+        super().__init__(path, schedule, resume_after)
+
+    def __call__(self, sim) -> None:
+        samples, mean = self.loads.take()
+        row = {"t": sim.time, "samples": samples}
+        for w, name in self.walls:
+            row.update({f"{name}_{c}": float(v) for c, v in zip(COMPONENTS, mean[w])})
+        self.writer.append(row)
+
+    def report(self) -> dict:
+        """Per wall, the peak |F| of the rows with its time and vector, and the last row's F:
+        read from the file, so that a resumed run's summary covers the whole run."""
+        rows = read_timeseries(self.writer.path)
+        walls = {}
+        for _, name in self.walls:
+            force = np.array([rows.get(f"{name}_{c}", []) for c in COMPONENTS[:3]]).T
+            sampled = np.flatnonzero(np.isfinite(force).all(axis=1)) if force.size else []
+            if len(sampled) == 0:
+                walls[name] = None
+                continue
+            magnitude = np.linalg.norm(force[sampled], axis=1)
+            peak = sampled[int(np.argmax(magnitude))]
+            walls[name] = {"peak_force_N": float(magnitude.max()),
+                           "peak_time_s": rows["t"][peak],
+                           "peak_force_vector_N": force[peak].tolist(),
+                           "final_force_vector_N": force[sampled[-1]].tolist()}
+        return {"file": self.writer.path.name, "moment_point_m": self.loads.point.tolist(),
+                "sampled_every_steps": self.loads.every,
+                "filter": "each row is the mean over the steps sampled in its interval",
+                "walls": walls}
 
 
 class Gauges(CsvOutput):

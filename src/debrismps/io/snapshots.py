@@ -77,6 +77,7 @@ def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
         "number_density": state.number_density[keep],
         "kind": state.kind[keep].astype(np.int32),
         "id": state.id[keep],
+        "wall": state.wall[keep],  # the named wall of a wall particle (summary.json), else -1
     }
     return meshio.Mesh(state.position[keep], cells, point_data=point_data)
 

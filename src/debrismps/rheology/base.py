@@ -17,6 +17,10 @@ from ..step.declare import PlugIn
 class Rheology(PlugIn, ABC):
     name: str = "rheology"
     settings: type  # its [rheology] section (a ``sections.Section`` with a ``law`` literal)
+    # The constants that turn the law's pair sums into their equal-and-opposite form, with
+    # which the wall loads are measured (``analysis.wall_loads``); none for a law whose pair
+    # terms already are (a Laplacian's u_j - u_i).
+    symmetric_constants: dict = {}
 
     @classmethod
     @abstractmethod

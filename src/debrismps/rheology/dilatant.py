@@ -276,6 +276,7 @@ class Dilatant(VariableViscosity):
 
     passes = (SHEAR_RATE, STRESS)
     sets = (STRESSED,)
+    symmetric_constants = {"form_sign": 1.0}  # tau_i + tau_j
     fields = (ParticleField("rate"), ParticleField("viscosity"))
     tracked_pass = "shear_rate"
 

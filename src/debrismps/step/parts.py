@@ -51,3 +51,4 @@ class Parts:
     skin: float = 0.3  # of the neighbour list, in d0
     time: float = 0.0
     forces: tuple = ()  # plug-ins adding accelerations after the law's: the bed's friction
+    wall_names: tuple = ()  # the named walls ``state.wall`` indexes (``geometry.wall_names``)

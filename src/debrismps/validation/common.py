@@ -49,6 +49,16 @@ def example_case(name: str, overrides: dict | None = None) -> Case:
     return parse_case(raw, source=f"example {name!r}")
 
 
+def run_overrides(d0: float | None = None, end_time: float | None = None) -> dict:
+    """The overrides of a case run at another resolution or for another time."""
+    overrides = {}
+    if d0:
+        overrides["particles"] = {"d0": d0}
+    if end_time:
+        overrides["time"] = {"end_time": end_time}
+    return overrides
+
+
 def simulation_for(case: Case, progress: bool) -> Simulation:
     stepper = make_stepper(case)
     display = ProgressDisplay(case.time.end_time, case.case.name, enabled=progress)

@@ -21,7 +21,8 @@ import numpy as np  # noqa: E402
 
 from ..kinds import Kind  # noqa: E402
 from ..solver.schedules import TimeInterval  # noqa: E402
-from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
+from .common import (CaseResult, binned_mean, example_case, figure_path, run_overrides,  # noqa: E402
+                     simulation_for)
 
 TOLERANCE = 0.05
 AVERAGE_FROM = 0.5  # s, after the start-up transient has been damped
@@ -29,12 +30,7 @@ AVERAGE_FROM = 0.5  # s, after the start-up transient has been damped
 
 def run(out: Path, progress: bool = True, d0: float | None = None,
         end_time: float | None = None) -> CaseResult:
-    overrides = {}
-    if d0:
-        overrides["particles"] = {"d0": d0}
-    if end_time:
-        overrides["time"] = {"end_time": end_time}
-    case = example_case("hydrostatic_tank", overrides)
+    case = example_case("hydrostatic_tank", run_overrides(d0, end_time))
     g = case.geometry
     d0 = case.particles.d0
     rho = case.fluid.density

@@ -8,6 +8,11 @@ first wall layer lies on the surface): the reference gap is H = gap + d0, measur
 those layers. The velocity u_x of fluid particles is averaged over each layer one d0 thick. Metrics: the
 steady profile at the end against the parabola, and the profiles at three earlier times against
 the series, each as the largest layer error over u_max; both must stay within 5 %.
+
+The force on each plate (``analysis.wall_loads``: its viscous pair terms) is judged by the
+fluid's momentum balance over the last ``LOAD_WINDOW`` of the run: the two plates hold back
+what the body force gives and the fluid does not keep, so the fluid drags them with
+F_bed + F_lid = N m g_x - dP_x/dt, one half each by symmetry; within ``LOAD_TOLERANCE`` of it.
 """
 
 from __future__ import annotations
@@ -20,11 +25,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..analysis.wall_loads import WallLoads  # noqa: E402
 from ..kinds import Kind  # noqa: E402
 from ..solver.schedules import IterationInterval  # noqa: E402
 from .common import CaseResult, binned_mean, example_case, figure_path, simulation_for  # noqa: E402
 
 TOLERANCE = 0.05
+LOAD_TOLERANCE = 0.02  # the plates' loads are a balance of momentum, not an approximation
+LOAD_WINDOW = 0.25  # the last quarter of the run
 TRANSIENT_FRACTIONS = (0.02, 0.05, 0.15)  # times as fractions of H^2 / nu
 
 
@@ -51,6 +59,15 @@ def run(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult
     profiles: list[tuple[float, np.ndarray]] = []
 
     sim = simulation_for(case, progress)
+    loads = WallLoads.attached_to(sim.stepper)
+    window_start = (1.0 - LOAD_WINDOW) * case.time.end_time
+    momentum = []  # (t, P_x) at the window's start and end
+    mass = sim.stepper.model.density * d0**3
+
+    def watch_loads(s) -> None:
+        if not momentum and s.time >= window_start:
+            loads.take()
+            momentum.append((s.time, mass * s.state.velocity[s.state.kind == Kind.FLUID, 0].sum()))
 
     def sample(s) -> None:
         if len(profiles) < len(targets) and s.time >= targets[len(profiles)] * (1 - 1e-9):
@@ -60,7 +77,15 @@ def run(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult
                                                     edges)))
 
     sim.add_callback("sample", sample, IterationInterval(1))
+    sim.add_callback("loads", watch_loads, IterationInterval(1))
     outcome = sim.run()
+    fluid = sim.state.kind == Kind.FLUID
+    momentum.append((sim.time, mass * sim.state.velocity[fluid, 0].sum()))
+    _, mean_loads = loads.take()
+    (t0, p0), (t1, p1) = momentum[0], momentum[-1]
+    held = int(fluid.sum()) * mass * force - (p1 - p0) / (t1 - t0)  # F_bed + F_lid
+    plates = {name: float(mean_loads[w, 0]) for w, name in enumerate(loads.names)}
+    load_error = max(abs(f - 0.5 * held) / abs(0.5 * held) for f in plates.values())
     if outcome.status != "completed" or len(profiles) < len(targets):
         value = transient = float("nan")
     else:
@@ -81,8 +106,11 @@ def run(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult
     ax.legend(title="MPS (dots), series (lines)", fontsize=8)
     fig.savefig(png, dpi=120)
     plt.close(fig)
-    return CaseResult("poiseuille", "max layer error of the steady profile / u_max",
-                      max(value, transient), TOLERANCE,
+    return CaseResult("poiseuille", "max layer error of the steady profile / u_max (and of "
+                      "the plates' loads, scaled by 5 %/2 %)",
+                      max(value, transient, load_error / LOAD_TOLERANCE * TOLERANCE), TOLERANCE,
                       details={"steady_error": value, "transient_error": transient,
+                               "plate_force_x_N": plates, "momentum_balance_N": 0.5 * held,
+                               "plate_load_error": load_error,
                                "u_max": u_max, "d0": case.particles.d0, "status": outcome.status},
                       figure=png.name)

@@ -6,13 +6,14 @@ from pathlib import Path
 
 from ..io.files import write_json
 from ..io.ownership import claim
-from . import (bed_friction, dam_break, hydrostatic, operators, poiseuille, sliding_layer,
-               uniform_flow, viscoplastic)
+from . import (bed_friction, closed_tank, dam_break, hydrostatic, operators, poiseuille,
+               sliding_layer, uniform_flow, viscoplastic)
 from ..case import CaseError
 
 CASES = {
     "operators": operators.run,
     "hydrostatic": hydrostatic.run,
+    "closed_tank": closed_tank.run,
     "poiseuille": poiseuille.run,
     "dam_break": dam_break.run,
     "uniform_tsubaki": uniform_flow.run_tsubaki,

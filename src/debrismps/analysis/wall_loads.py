@@ -1,0 +1,204 @@
+"""The force and moment the fluid exerts on each named wall, from the pair terms by which the
+wall acts on the fluid, taken in their equal-and-opposite form (action equals reaction).
+
+Every term of the step by which a wall acts on a fluid particle is a sum over the particle's
+neighbours: the law's stress and the bed's friction (the passes that add to ``acceleration``),
+the collisions and the pressure gradient. A wall's part of each is the same sum taken over
+that wall's particles alone. The force on wall W is minus the momentum its particles give the
+fluid per unit time,
+
+    F_W = -m sum_i a_i^W,    M_W = -m sum_i (x_i - x_P) x a_i^W,
+
+with m = rho d0^3, a_i^W the acceleration wall W gives fluid particle i in one step (a
+collision's velocity change counted as a_i^W = du_i / dt) and x_i where the particle is when
+the term acts. The moment takes the reaction at the fluid particle: the pressure and collision
+pushes on a wall act along its normal, so the lever differs from the wall particle's by the
+pair's offset along the wall, which averages out over the wall's particles.
+
+A gradient-type sum in a reference form (the pressure's minimum-pressure form, the stress
+divergence's difference form) is a symmetric pair sum plus a term of particle i alone, which
+pushes no neighbour back; the loads take the symmetric pair terms (p_i + p_j, tau_i + tau_j:
+``physics.pressure_gradient.pressure_load_at`` and a law's ``symmetric_constants``). A wall's
+part of the step's own sums is no force between the fluid and the wall: in still water it
+carries half the weight (docs/walls.md).
+
+``WallLoads`` is a pass observer of the CPU stepper (``ExplicitMPS.pass_observers``): on the
+steps it samples, before each such pass it runs the pass's rule once more per wall, with the
+neighbour list of each fluid particle cut down to that wall's particles and its outputs into
+scratch arrays, so the pass then runs on inputs it has not changed. A pass that adds to
+``acceleration`` must write nothing else (every law's and the bed's does)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..cpu.drivers import run_pass
+from ..physics.pressure_gradient import pressure_load_at
+from ..step.declare import ParticlePass
+from ..step.plan import COLLIDE_AND_COMPRESS, CORRECT
+
+PRESSURE_LOAD = ParticlePass("pressure_load", pressure_load_at, "fluid")
+_NONE = np.zeros(0, dtype=np.int64)
+COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+@njit(cache=True)
+def wall_parts(start, neighbours, wall, rows, walls):
+    """(starts, flat): for each wall w < ``walls`` a list in compressed-row form, row i at
+    ``flat[starts[w, i]:starts[w, i + 1]]``, holding the neighbours of each particle of
+    ``rows`` that belong to wall w, in the order of the whole list (so free-slip walls stay
+    last); the other rows are empty."""
+    n = start.shape[0] - 1
+    counts = np.zeros((walls, n), dtype=np.int64)
+    for i in rows:
+        for k in range(start[i], start[i + 1]):
+            w = wall[neighbours[k]]
+            if w >= 0:
+                counts[w, i] += 1
+    starts = np.empty((walls, n + 1), dtype=start.dtype)
+    base = 0
+    for w in range(walls):
+        starts[w, 0] = base
+        for i in range(n):
+            starts[w, i + 1] = starts[w, i] + counts[w, i]
+        base = starts[w, n]
+    flat = np.empty(base, dtype=neighbours.dtype)
+    fill = starts[:, :n].copy()
+    for i in rows:
+        for k in range(start[i], start[i + 1]):
+            w = wall[neighbours[k]]
+            if w >= 0:
+                flat[fill[w, i]] = neighbours[k]
+                fill[w, i] += 1
+    return starts, flat
+
+
+class WallLoads:
+    """Samples the force and moment on each named wall every ``every`` steps and keeps their
+    sum since ``take`` was last called; the moments are about ``point``."""
+
+    name = "wall_loads"
+
+    def __init__(self, names: tuple[str, ...], every: int, point, mass: float):
+        self.names = tuple(names)
+        self.every = int(every)
+        self.point = np.asarray(point, dtype=np.float64)
+        self.mass = float(mass)
+        self._sum = np.zeros((len(self.names), 6))
+        self._samples = 0
+        self._step = None  # this step's loads while it is sampled
+        self._parts = None
+
+    @classmethod
+    def attached_to(cls, stepper, every: int = 1, point=(0.0, 0.0, 0.0)) -> "WallLoads":
+        """Loads on the stepper's named walls, observing it from its next step."""
+        if not hasattr(stepper, "pass_observers"):
+            raise ValueError(f"the wall loads observe the passes of the CPU stepper; "
+                             f"{type(stepper).__name__} has no pass observers")
+        loads = cls(stepper.wall_names, every, point,
+                    stepper.model.density * stepper.kernel.d0 ** 3)
+        loads.attach(stepper)
+        return loads
+
+    @property
+    def present(self) -> list[int]:
+        """The walls that have particles."""
+        return self._present
+
+    def attach(self, stepper) -> None:
+        wall = stepper.state.wall
+        self._present = np.unique(wall[wall >= 0]).tolist()
+        self._first = stepper.plan.passes[0][1].name
+        self._terms = {p.name: (p, owner) for phase, p, owner in stepper.plan.passes
+                       if phase == "viscosity" and "acceleration" in p.args}
+        stepper.pass_observers.append(self)
+
+    def __call__(self, name: str, stepper) -> None:
+        if name == self._first:
+            self._step = None
+            if stepper.counters.steps % self.every == 0:
+                self._step = np.zeros((len(self.names), 6))
+                self._prepare(stepper)
+        if self._step is None:
+            return
+        if name == "end":
+            self._sum += self._step
+            self._samples += 1
+            self._step = None
+        elif name in self._terms:
+            self._add_acceleration_term(stepper, *self._terms[name])
+        elif name == COLLIDE_AND_COMPRESS.name:
+            self._add_collisions(stepper)
+        elif name == CORRECT.name:
+            self._add_pressure(stepper)
+
+    # --- one sampled step ------------------------------------------------------------------
+
+    def _prepare(self, stepper) -> None:
+        nl = stepper.neighbour_list
+        starts, flat = wall_parts(nl.start, nl.neighbours, stepper.state.wall, stepper.fluid,
+                                  len(self.names))
+        self._parts = [(w, starts[w], flat, np.flatnonzero(np.diff(starts[w])))
+                       for w in range(len(self.names))]
+        self._parts = [p for p in self._parts if p[3].size]
+
+    def _part_names(self, stepper, owner, starts, flat, **override) -> dict:
+        s = stepper.state
+        part = (s.position, s.kind, s.normal, starts, flat, stepper.kernel.re,
+                stepper.neighbour_list.period)
+        return stepper._names(owner, start=starts, neighbours=flat, neighbourhood=part,
+                              **override)
+
+    def _add(self, w: int, position: np.ndarray, acceleration: np.ndarray) -> None:
+        """Wall w's reaction to the accelerations it gave the particles at ``position``."""
+        force = -self.mass * acceleration
+        self._step[w, :3] += force.sum(axis=0)
+        self._step[w, 3:] += np.cross(position - self.point, force).sum(axis=0)
+
+    def _add_acceleration_term(self, stepper, step_pass, owner) -> None:
+        before = stepper._acceleration
+        symmetric = getattr(owner, "symmetric_constants", {})
+        for w, starts, flat, rows in self._parts:
+            scratch = before.copy()
+            run_pass(step_pass, self._part_names(stepper, owner, starts, flat,
+                                                 acceleration=scratch, **symmetric), rows, _NONE)
+            self._add(w, stepper.state.position[rows], scratch[rows] - before[rows])
+
+    def _add_collisions(self, stepper) -> None:
+        s = stepper.state
+        for w, starts, flat, rows in self._parts:
+            velocity = s.velocity.copy()
+            run_pass(COLLIDE_AND_COMPRESS, self._part_names(
+                stepper, None, starts, flat, velocity_work=velocity,
+                position_work=s.position.copy(), number_density=s.number_density.copy(),
+                pressure=s.pressure.copy()), rows, _NONE)
+            self._add(w, s.position[rows], (velocity[rows] - s.velocity[rows]) / stepper._dt)
+
+    def _add_pressure(self, stepper) -> None:
+        s = stepper.state
+        for w, starts, flat, rows in self._parts:
+            share = np.zeros_like(s.velocity)
+            part = (s.position, s.kind, s.normal, starts, flat, stepper.kernel.re,
+                    stepper.neighbour_list.period)
+            run_pass(PRESSURE_LOAD, stepper._names(None, part=part, share=share), rows, _NONE)
+            self._add(w, s.position[rows], share[rows])
+
+    # --- what the output takes --------------------------------------------------------------
+
+    def take(self) -> tuple[int, np.ndarray]:
+        """(samples, mean loads (walls, 6): F and M) since the last call, and start anew."""
+        samples = self._samples
+        mean = self._sum / samples if samples else np.full_like(self._sum, np.nan)
+        self._sum = np.zeros_like(self._sum)
+        self._samples = 0
+        return samples, mean
+
+    def checkpoint_state(self) -> dict:
+        """The sums since the last row, so that a resumed run writes the rows it would have."""
+        return {"sum": self._sum.copy(), "samples": np.array(self._samples)}
+
+    def restore_state(self, section: dict) -> None:
+        if section:
+            self._sum = np.array(section["sum"], dtype=np.float64)
+            self._samples = int(section["samples"])
