@@ -14,14 +14,18 @@ import argparse
 import json
 from pathlib import Path
 
-from debrismps.validation import (common, dam_break, hydrostatic, poiseuille, sliding_layer,
-                                  uniform_flow)
+from debrismps.validation import (closed_tank, common, dam_break, hydrostatic, poiseuille,
+                                  sliding_layer, uniform_flow)
 
 SWITCHES = {
     "default (walls along their normal, collisions at 0.9 d0)": {},
     "fluid pairs separated by position at 0.9 d0": {"fluid_collision": "position"},
     "textbook walls (along the pair), 0.9 d0": {"wall_collision": "pair", "wall_pressure": "pair"},
     "wall collisions along the normal only": {"wall_pressure": "pair"},
+    "wall pressure along the normal, the gradient renormalised": {"wall_pressure": "renormalised"},
+    "wall particles' pressure from the fluid": {"wall_particle_pressure": "fluid"},
+    "wall particles' pressure from the fluid, the gradient renormalised":
+        {"wall_particle_pressure": "fluid", "wall_pressure": "renormalised"},
     "wall pressure along the normal only": {"wall_collision": "pair"},
     "default walls, collisions at 0.5 d0": {"collision_distance": 0.5},
     "textbook walls, collisions at 0.5 d0": {"wall_collision": "pair", "wall_pressure": "pair",
@@ -30,12 +34,13 @@ SWITCHES = {
 CASES = {
     "sliding_layer": lambda out: sliding_layer.run(out, progress=False, refined=False),
     "hydrostatic": lambda out: hydrostatic.run(out, progress=False),
+    "closed_tank": lambda out: closed_tank.run(out, progress=False),
     "poiseuille": lambda out: poiseuille.run(out, progress=False),
     "dam_break": lambda out: dam_break.run(out, progress=False),
     "uniform_tsubaki": lambda out: uniform_flow.run_tsubaki(out, progress=False),
     "film_newtonian": lambda out: uniform_flow.run_newtonian(out, progress=False),
 }
-MODULES = (dam_break, hydrostatic, poiseuille, sliding_layer, uniform_flow)
+MODULES = (closed_tank, dam_break, hydrostatic, poiseuille, sliding_layer, uniform_flow)
 
 
 def with_numerics(numerics: dict):

@@ -56,6 +56,19 @@ def gradient(position, field, period, re, n0, form="difference", normal=None):
     return DS / n0 * np.einsum("ij,ijk->ik", diff * w / r2, d)
 
 
+def renormalised_gradient(position, field, period, re, n0, form, normal):
+    """``gradient`` with the wall neighbours along their normals, solved with
+    M = I - Ds/n0 sum_walls t t w/r^2, t = r - (r . n) n."""
+    projected = gradient(position, field, period, re, n0, form, normal)
+    d, r, w = weights(position, period, re)
+    f = w / np.where(r > 0, r**2, 1.0)
+    tangential = d - np.einsum("ijk,jk->ij", d, normal)[..., None] * normal[None, :, :]
+    is_wall = (np.linalg.norm(normal, axis=1) > 0.5)[None, :, None]
+    tangential = np.where(is_wall, tangential, 0.0)
+    moment = np.eye(3) - DS / n0 * np.einsum("ij,ija,ijb->iab", f, tangential, tangential)
+    return np.linalg.solve(moment, projected[..., None])[..., 0]
+
+
 def laplacian(position, field, period, re, n0, lam):
     _, _, w = weights(position, period, re)
     return 2 * DS / (lam * n0) * ((field[None, :] - field[:, None]) * w).sum(axis=1)

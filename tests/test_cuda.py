@@ -304,16 +304,17 @@ def test_outflow_on_the_device_matches_cpu():
 
 
 
-@pytest.mark.parametrize("rule, fluid", [("normal", "velocity"), ("pair", "velocity"),
-                                         ("normal", "position")])
-def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid):
+@pytest.mark.parametrize("rule, fluid, wall_gradient", [
+    ("normal", "velocity", "normal"), ("pair", "velocity", "pair"),
+    ("normal", "position", "normal"), ("normal", "velocity", "renormalised")])
+def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_gradient):
     """Collisions with walls and between fluid particles, and the pressure gradient's wall
     terms, by each rule, on a disordered block whose lowest layers are walls (tilted normals)
     with fluid pushed into them: the device kernels against the CPU ones, on the same
     neighbour list."""
     from debrismps.physics.collision import FLUID_RULES, WALL_RULES
     from debrismps.cuda import drivers
-    from debrismps.operators.gradient import MIN_PRESSURE
+    from debrismps.operators.gradient import MIN_PRESSURE, WALL_GRADIENTS
     from debrismps.step.declare import neighbourhood_of
     from debrismps.cpu.drivers import run_pass
     from debrismps.step.plan import COLLIDE_AND_COMPRESS, CORRECT
@@ -333,7 +334,8 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid):
              "re": kernel.re, "n0": kernel.n0, "limit2": (0.9 * kernel.d0) ** 2,
              "restitution": 0.2, "wall_rule": WALL_RULES[rule],
              "fluid_rule": FLUID_RULES[fluid], "density": 1000.0,
-             "sound_speed": 22.0, "form": MIN_PRESSURE, "along_wall_normals": rule == "normal",
+             "sound_speed": 22.0, "form": MIN_PRESSURE,
+             "wall_gradient": WALL_GRADIENTS[wall_gradient],
              "dt": 1e-4, "active": np.ones(n, dtype=np.bool_), "fixed_density": np.zeros(n)}
     names["neighbourhood"] = neighbourhood_of(names)
 

@@ -8,7 +8,7 @@ from debrismps.kinds import Kind
 from debrismps.validation.operator_fields import (gradient, laplacian_scalar, number_density,
                                                   tensor_divergence, velocity_gradient)
 from debrismps.operators.divergence import DIVERGENCE_FORMS
-from debrismps.operators.gradient import GRADIENT_FORMS
+from debrismps.operators.gradient import GRADIENT_FORMS, WALL_GRADIENTS
 from debrismps.step.declare import neighbourhood_of
 
 # Same sums in another order: agreement to round-off of the largest term.
@@ -48,21 +48,58 @@ def wall_normals_for(position):
     return normal
 
 
-@pytest.mark.parametrize("along_wall_normals", [False, True])
+@pytest.mark.parametrize("wall_gradient", list(WALL_GRADIENTS))
 @pytest.mark.parametrize("form", list(GRADIENT_FORMS))
-def test_gradient_forms(disordered, form, along_wall_normals):
+def test_gradient_forms(disordered, form, wall_gradient):
     position, domain, kernel, nl = disordered
     field = np.sin(40 * position[:, 0]) + position[:, 2] ** 2 * 50
     normal = wall_normals_for(position)
     out = np.empty((len(position), 3))
     gradient(neighbourhood(position, domain, kernel, nl, normal=normal), field, kernel.n0,
-             GRADIENT_FORMS[form], along_wall_normals, out)
-    expected = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form,
-                               normal if along_wall_normals else None)
-    assert close(out, expected)
-    if along_wall_normals:  # the projection changed something, so the check above can fail
-        plain = oracle.gradient(position, field, domain.period, kernel.re, kernel.n0, form)
-        assert not close(out, plain)
+             GRADIENT_FORMS[form], WALL_GRADIENTS[wall_gradient], out)
+    args = (position, field, domain.period, kernel.re, kernel.n0, form)
+    expected = {"pair": lambda: oracle.gradient(*args),
+                "normal": lambda: oracle.gradient(*args, normal),
+                "renormalised": lambda: oracle.renormalised_gradient(*args, normal)}
+    assert close(out, expected[wall_gradient]())
+    # each rule changes something, so the check above can fail
+    for other in set(expected) - {wall_gradient}:
+        assert not close(out, expected[other]())
+
+
+def test_renormalised_gradient_is_exact_along_a_wall():
+    """On a lattice over a plane wall, with a field linear in x and z continued into the
+    wall: the projection on the normal cuts the gradient along the wall in the layers next
+    to it (by the wall particles' share of the moment: 17.9 % in the first layer); the
+    renormalised gradient has it back exactly, and the normal part as the projection has it."""
+    from debrismps.domain import Domain
+    from debrismps.geometry.lattice import cell_centres
+    from debrismps.neighbours import NeighbourList
+    from debrismps.operators.kernel import KernelConstants
+
+    d0 = 0.01
+    kernel = KernelConstants.for_lattice(d0)
+    position = cell_centres((range(8), range(8), range(-3, 6)), d0)
+    domain = Domain((0.0, 0.0, -0.05), (0.08, 0.08, 0.1), (True, True, False))
+    nl = NeighbourList(domain, kernel.re, 0.0)
+    nl.build(position)
+    wall = position[:, 2] < 0
+    normal = np.where(wall[:, None], [0.0, 0.0, 1.0], 0.0)
+    field = 3.0 + 2.0 * position[:, 0] + 5.0 * position[:, 2]
+    hood = neighbourhood(position, domain, kernel, nl, normal=normal)
+    out = {}
+    for rule in ("normal", "renormalised"):
+        out[rule] = np.empty((len(position), 3))
+        gradient(hood, field, kernel.n0, GRADIENT_FORMS["difference"], WALL_GRADIENTS[rule],
+                 out[rule])
+    # x is periodic, so the field's jump across the period spoils the columns at its ends
+    judged = ~wall & (position[:, 0] > 2.5 * d0) & (position[:, 0] < 5.5 * d0) \
+        & (position[:, 2] < 3 * d0)
+    first = judged & (position[:, 2] < d0)
+    np.testing.assert_allclose(out["renormalised"][judged, 0], 2.0, rtol=1e-9)
+    np.testing.assert_allclose(out["renormalised"][judged, 2], out["normal"][judged, 2],
+                               rtol=1e-12)
+    np.testing.assert_allclose(out["normal"][first, 0], 2.0 * 0.821, rtol=1e-3)
 
 
 def test_laplacian(disordered):

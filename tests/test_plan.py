@@ -46,3 +46,13 @@ def test_plan_command_prints_every_pass_and_where_its_arguments_come_from(capsys
     assert re.search(r"viscosity +HerschelBulkley field", text)
     assert re.search(r"n0 +kernel = 22.8093", text)
     assert main(["plan", "no_such_case"]) == 2
+
+
+def test_wall_pressure_from_the_fluid_is_a_pass_between_the_density_and_the_correction(capsys):
+    assert main(["plan", "closed_tank", "--set", "numerics.wall_particle_pressure=fluid"]) == 0
+    passes = [line.split()[1] for line in capsys.readouterr().out.splitlines()
+              if line.split()[:1] == ["collision_density"] or " correct " in line]
+    order = list(dict.fromkeys(passes))
+    assert order.index("wall_pressure") == order.index("collide_and_compress") + 1
+    assert main(["plan", "closed_tank"]) == 0
+    assert "wall_pressure " not in capsys.readouterr().out

@@ -215,7 +215,8 @@ def test_the_checkpoint_sections_and_their_keys():
     stepper = make_stepper(flume_case(0.01))
     keys = set(checkpoint_data(stepper))
     state = {f"state.{name}" for name in ("position", "velocity", "kind", "normal", "pressure",
-                                          "number_density", "id", "wall")}
+                                          "number_density", "id", "wall",
+                                          "wall_area")}
     own = {f"stepper.{name}" for name in ("time", "counters", "list_reference", "list_builds")}
     rheology = {"rheology.capped_total", "rheology.largest_viscosity"}
     boundaries = {k for k in keys if k.startswith(("boundary0.", "boundary1."))}

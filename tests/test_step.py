@@ -202,3 +202,35 @@ def test_the_schedule_shares_a_mixed_set_fairly():
     for parts in (2, 3, 4):
         shares = [w.sum() / work.sum() for w in np.array_split(work, parts)]
         np.testing.assert_allclose(shares, 1.0 / parts, atol=swap, rtol=0.0)
+
+
+def test_wall_pressure_from_the_fluid_continues_a_hydrostatic_field():
+    """``wall_particle_pressure = "fluid"``: a wall particle under still water takes the
+    fluid's pressure continued with the hydrostatic term, rho g (H - z) at its own height,
+    exactly (a Shepard mean of a field the term makes uniform); one beyond the fluid's reach
+    keeps its own."""
+    from debrismps.cpu.drivers import run_pass
+    from debrismps.geometry.lattice import cell_centres
+    from debrismps.neighbours import NeighbourList
+    from debrismps.step.declare import neighbourhood_of
+    from debrismps.step.plan import WALL_PRESSURE  # physics.wall_pressure
+
+    d0, rho, g, depth = 0.01, 1000.0, 9.81, 0.05
+    kernel = KernelConstants.for_lattice(d0)
+    position = cell_centres((range(6), range(6), range(-3, 5)), d0)
+    wall = position[:, 2] < 0
+    kind = np.where(wall, Kind.WALL_NOSLIP, Kind.FLUID).astype(np.int8)
+    domain = Domain((0.0, 0.0, -0.05), (0.06, 0.06, 0.1), (True, True, False))
+    nl = NeighbourList(domain, kernel.re, 0.0)
+    nl.build(position, moving=~wall, kind=kind)
+    pressure = np.where(wall, -1.0, rho * g * (depth - position[:, 2]))
+    names = {"position": position, "kind": kind, "normal": np.zeros_like(position),
+             "start": nl.start, "neighbours": nl.neighbours, "re": kernel.re,
+             "period": domain.period, "pressure": pressure,
+             "body_force": np.array([0.0, 0.0, -g]), "density": rho}
+    names["neighbourhood"] = neighbourhood_of(names)
+    run_pass(WALL_PRESSURE, names, np.flatnonzero(wall))
+    reached = wall & (position[:, 2] > -2 * d0)  # the third layer is beyond re of the fluid
+    np.testing.assert_allclose(pressure[reached], rho * g * (depth - position[reached, 2]),
+                               rtol=1e-12)
+    assert np.all(pressure[wall & ~reached] == -1.0)

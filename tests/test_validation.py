@@ -33,13 +33,15 @@ def test_sliding_layer_on_each_bed(bed, tmp_path):
     assert (tmp_path / result.figure).stat().st_size > 1000
 
 
-def test_closed_tank_wall_loads(tmp_path):
-    # docs/walls.md: the loads within their tolerances (bed 2 %, each vertical wall's force and
-    # centre of pressure 5 %). The pressure in the columns next to the walls is 15-31 % high
-    # with today's wall rules: the case fails on it, which is the wall model's to mend (its
-    # figures are in the details and in docs/walls.md).
+def test_closed_tank_with_the_candidate_wall_rules(tmp_path):
+    # docs/walls.md: with the fluid's pressure continued into the walls and the gradient
+    # renormalised along them, the loads are within their tolerances (bed 2 %, each vertical
+    # wall's force and centre of pressure 5 %) and so is the pressure of the columns next to
+    # each wall (5 %); the corner columns' (5.6 % at their bottom layer) are reported, not
+    # judged here. With the default rules the case fails: its columns are 15-31 % high.
     from debrismps.validation import closed_tank
-    result = closed_tank.run(tmp_path, progress=False)
+    result = closed_tank.run(tmp_path, progress=False, numerics={
+        "wall_particle_pressure": "fluid", "wall_pressure": "renormalised"})
     d = result.details
     assert d["status"] == "completed"
     assert d["bed_error"] <= closed_tank.BED_TOLERANCE, d
@@ -48,6 +50,9 @@ def test_closed_tank_wall_loads(tmp_path):
         assert wall["centre_error"] <= closed_tank.TOLERANCE, (name, wall)
     assert set(d["column_errors"]) == {"wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max",
                                        "corners"}
+    for name, error in d["column_errors"].items():
+        if name != "corners":
+            assert error <= closed_tank.TOLERANCE, (name, error)
     assert result.value >= max(d["column_errors"].values())
     assert (tmp_path / result.figure).stat().st_size > 1000
 

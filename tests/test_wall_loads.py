@@ -1,5 +1,5 @@
-"""The loads on named walls (``analysis.wall_loads``): the per-wall lists, the pressure's pair
-terms against the numpy oracle, their checkpoint, and what a run writes. The loads against
+"""The loads on named walls (``analysis.wall_loads``): the per-wall lists, the pressure load of
+still water against its exact value, their checkpoint, and what a run writes. The loads against
 exact solutions are validation cases: the closed tank (tests/test_validation.py) and the
 Poiseuille plates' momentum balance."""
 
@@ -15,8 +15,6 @@ from debrismps.io.checkpoint import checkpoint_data, restore
 from debrismps.io.timeseries import read_timeseries
 from debrismps.kinds import Kind
 from debrismps.run import run_case
-
-import oracle
 
 
 def tiny_tank(**output) -> dict:
@@ -44,35 +42,40 @@ def test_wall_parts_hold_each_walls_neighbours_in_list_order():
             assert flat[starts[w, i]:starts[w, i + 1]].tolist() == expected.tolist()
 
 
-def test_pressure_load_is_the_symmetric_pair_sum_with_each_wall():
-    # F_W = (m / rho) Ds/n0 sum_i sum_{j in W} (p_i + p_j) (r_ij . n_j) n_j w_ij / |r_ij|^2,
-    # the oracle's "sum" gradient with W's particles less the one without them.
-    stepper = make_stepper(parse_case(tiny_tank()))
-    for _ in range(30):
-        stepper.step()
-    loads = WallLoads.attached_to(stepper, point=(0.05, 0.03, 0.0))
+def test_pressure_load_of_still_water_is_exact_on_every_wall():
+    # With the fluid's pressure rho g (H - z) on the lattice, the pressure at each wall's
+    # surface is exact (the hydrostatic term makes the Shepard mean exact), and the load is its
+    # midpoint sum over the first layer's d0^2 cells: exact for the force, rho g H L W on the
+    # bed and 1/2 rho g H^2 B on each wall, and for the moment the midpoint rule of
+    # z rho g (H - z), whose centre of pressure lies d0^2 / (6 H) above H/3.
+    case = parse_case(tiny_tank())
+    stepper = make_stepper(case)
+    s, g = stepper.state, case.gravity.magnitude
+    rho, depth, length, width = 1000.0, 0.08, 0.1, 0.06
+    fluid = s.kind == Kind.FLUID
+    s.pressure[fluid] = rho * g * (depth - s.position[fluid, 2])
+    loads = WallLoads.attached_to(stepper, point=(0.0, 0.0, 0.0))
     loads._step = np.zeros((len(loads.names), 6))
     loads._prepare(stepper)
     loads._add_pressure(stepper)
-    s, k = stepper.state, stepper.kernel
-    period = np.zeros(3)
-    fluid = np.flatnonzero(s.kind == Kind.FLUID)
-    mass = stepper.model.density * k.d0**3
-    assert len(loads.present) == 5
-    for w in loads.present:
-        with_wall = np.concatenate([fluid, np.flatnonzero(s.wall == w)])
-
-        def sum_gradient(index):
-            return oracle.gradient(s.position[index], s.pressure[index], period, k.re, k.n0,
-                                   "sum", s.normal[index])[:len(fluid)]
-
-        push = mass / stepper.model.density * (sum_gradient(with_wall) - sum_gradient(fluid))
-        force = push.sum(axis=0)
-        moment = np.cross(s.position[fluid] - loads.point, push).sum(axis=0)
-        scale = np.abs(force).max()
-        assert scale > 0
-        np.testing.assert_allclose(loads._step[w, :3], force, rtol=0, atol=1e-10 * scale)
-        np.testing.assert_allclose(loads._step[w, 3:], moment, rtol=0, atol=1e-10 * scale)
+    f = dict(zip(loads.names, loads._step))
+    np.testing.assert_allclose(f["bed"][:3], [0, 0, -rho * g * depth * length * width],
+                               atol=1e-12)
+    for name, axis, breadth, side in (("wall_x_min", 0, width, -1), ("wall_x_max", 0, width, 1),
+                                      ("wall_y_min", 1, length, -1),
+                                      ("wall_y_max", 1, length, 1)):
+        force = np.zeros(3)
+        force[axis] = side * 0.5 * rho * g * depth**2 * breadth
+        np.testing.assert_allclose(f[name][:3], force, atol=1e-12)
+        # M = r x F about the origin, r at the wall's middle across it and at the centre of
+        # pressure
+        d0 = case.particles.d0
+        z = (np.arange(round(depth / d0)) + 0.5) * d0
+        centre = np.sum(z * (depth - z)) / np.sum(depth - z)
+        assert centre == pytest.approx(depth / 3 + d0**2 / (6 * depth))
+        at = np.array([length / 2, width / 2, centre])
+        at[axis] = length if (axis == 0 and side == 1) else width if side == 1 else 0.0
+        np.testing.assert_allclose(f[name][3:], np.cross(at, force), atol=1e-12)
 
 
 def test_loads_since_the_last_row_are_part_of_a_checkpoint():

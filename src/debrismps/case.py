@@ -223,7 +223,8 @@ class Numerics(Section):
     # gradient: "normal", along the normal of its wall (a smooth wall), or "pair", along the
     # line between the two (the textbook rule: a lattice-rough wall). docs/method.md.
     wall_collision: Literal["normal", "pair"] = "normal"
-    wall_pressure: Literal["normal", "pair"] = "normal"
+    wall_pressure: Literal["normal", "pair", "renormalised"] = "normal"
+    wall_particle_pressure: Literal["density", "fluid"] = "density"
     # How two moving particles closer than the collision distance are kept apart: "velocity",
     # they exchange the approaching part of their relative velocity (the textbook's rule), or
     # "position", they are moved apart and exchange no momentum. docs/method.md.

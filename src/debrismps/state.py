@@ -40,12 +40,15 @@ class ParticleState:
     number_density: np.ndarray  # (N,) float64
     id: np.ndarray  # (N,) int64, stable identity across reordering
     wall: np.ndarray  # (N,) int32, which named wall a wall particle belongs to, else NO_WALL
+    wall_area: np.ndarray  # (N,) float64, m^2: the wall surface a wall particle of the first
+    # layer stands for (its surface lies d0/2 out along its normal), 0 for any other
 
     @classmethod
     def from_arrays(cls, position, kind, normal=None, velocity=None, first_id: int = 0,
-                    wall=None):
+                    wall=None, wall_area=None):
         """Particles at ``position`` of ``kind``; ``wall``: one index into the geometry's
-        wall names (``geometry.wall_names``) for every particle, or NO_WALL."""
+        wall names (``geometry.wall_names``) for every particle, or NO_WALL; ``wall_area``
+        for every particle, or 0."""
         n = len(position)
         position = np.ascontiguousarray(position, dtype=np.float64).reshape(n, 3)
         return cls(
@@ -60,6 +63,8 @@ class ParticleState:
             id=np.arange(first_id, first_id + n, dtype=np.int64),
             wall=np.broadcast_to(np.asarray(NO_WALL if wall is None else wall, dtype=np.int32),
                                  (n,)).copy(),
+            wall_area=np.broadcast_to(np.asarray(0.0 if wall_area is None else wall_area,
+                                                 dtype=np.float64), (n,)).copy(),
         )
 
     @classmethod

@@ -1,26 +1,28 @@
-"""The force and moment the fluid exerts on each named wall, from the pair terms by which the
-wall acts on the fluid, taken in their equal-and-opposite form (action equals reaction).
+"""The force and moment the fluid exerts on each named wall.
 
-Every term of the step by which a wall acts on a fluid particle is a sum over the particle's
-neighbours: the law's stress and the bed's friction (the passes that add to ``acceleration``),
-the collisions and the pressure gradient. A wall's part of each is the same sum taken over
-that wall's particles alone. The force on wall W is minus the momentum its particles give the
-fluid per unit time,
+Every term by which a wall acts on a fluid particle is a sum over the particle's neighbours:
+the law's stress and the bed's friction (the passes that add to ``acceleration``), the
+collisions and the pressure gradient. The loads take
 
-    F_W = -m sum_i a_i^W,    M_W = -m sum_i (x_i - x_P) x a_i^W,
+* the law's, the bed's and the collisions' as the pair terms that act on the fluid (action
+  equals reaction): a wall's part of each is the same sum taken over that wall's particles
+  alone, and the force on wall W is minus the momentum they give the fluid per unit time,
+  F_W = -m sum_i a_i^W, M_W = -m sum_i (x_i - x_P) x a_i^W, with m = rho d0^3, a_i^W the
+  acceleration wall W gives fluid particle i in one step (a collision's velocity change
+  counted as du_i / dt) and x_i where the particle is when the term acts. A law's pair sums
+  are taken in their equal-and-opposite form (``tau_i + tau_j``: a law's
+  ``symmetric_constants``);
+* the pressure as the fluid's pressure at the wall's surface, integrated over it:
+  F_W = -sum_j p_s,j A_j n_j over the wall's particles of the first layer, each standing for
+  A_j of the surface d0/2 out along its normal n_j (``ParticleState.wall_area``), p_s,j the
+  fluid's pressure there (``physics.wall_pressure.surface_pressure_at``), the moment taken at
+  the surface point.
 
-with m = rho d0^3, a_i^W the acceleration wall W gives fluid particle i in one step (a
-collision's velocity change counted as a_i^W = du_i / dt) and x_i where the particle is when
-the term acts. The moment takes the reaction at the fluid particle: the pressure and collision
-pushes on a wall act along its normal, so the lever differs from the wall particle's by the
-pair's offset along the wall, which averages out over the wall's particles.
-
-A gradient-type sum in a reference form (the pressure's minimum-pressure form, the stress
-divergence's difference form) is a symmetric pair sum plus a term of particle i alone, which
-pushes no neighbour back; the loads take the symmetric pair terms (p_i + p_j, tau_i + tau_j:
-``physics.pressure_gradient.pressure_load_at`` and a law's ``symmetric_constants``). A wall's
-part of the step's own sums is no force between the fluid and the wall: in still water it
-carries half the weight (docs/walls.md).
+Why not the pressure's pair terms: the minimum-pressure gradient is a symmetric pair sum
+(p_i + p_j) less a term of particle i alone that pushes no neighbour back, and the wall's part
+of the step's own sums carries half the weight of still water; the symmetric pair terms
+carry all of it, but only while the fluid's first layer sits at d0/2 from the wall's surface:
+they fall by 3.5 times any change of that standoff (docs/walls.md).
 
 ``WallLoads`` is a pass observer of the CPU stepper (``ExplicitMPS.pass_observers``): on the
 steps it samples, before each such pass it runs the pass's rule once more per wall, with the
@@ -34,11 +36,11 @@ import numpy as np
 from numba import njit
 
 from ..cpu.drivers import run_pass
-from ..physics.pressure_gradient import pressure_load_at
+from ..physics.wall_pressure import surface_pressure_at
 from ..step.declare import ParticlePass
 from ..step.plan import COLLIDE_AND_COMPRESS, CORRECT
 
-PRESSURE_LOAD = ParticlePass("pressure_load", pressure_load_at, "fluid")
+SURFACE_PRESSURE = ParticlePass("surface_pressure", surface_pressure_at, "walls")
 _NONE = np.zeros(0, dtype=np.int64)
 COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
@@ -142,6 +144,7 @@ class WallLoads:
         self._parts = [(w, starts[w], flat, np.flatnonzero(np.diff(starts[w])))
                        for w in range(len(self.names))]
         self._parts = [p for p in self._parts if p[3].size]
+        self._surface = np.flatnonzero((stepper.state.wall_area > 0.0) & nl.active)
 
     def _part_names(self, stepper, owner, starts, flat, **override) -> dict:
         s = stepper.state
@@ -177,12 +180,16 @@ class WallLoads:
 
     def _add_pressure(self, stepper) -> None:
         s = stepper.state
-        for w, starts, flat, rows in self._parts:
-            share = np.zeros_like(s.velocity)
-            part = (s.position, s.kind, s.normal, starts, flat, stepper.kernel.re,
-                    stepper.neighbour_list.period)
-            run_pass(PRESSURE_LOAD, stepper._names(None, part=part, share=share), rows, _NONE)
-            self._add(w, s.position[rows], share[rows])
+        rows = self._surface
+        pressure = np.zeros(s.size)
+        run_pass(SURFACE_PRESSURE, stepper._names(None, surface_pressure=pressure), rows, _NONE)
+        normal = s.normal[rows]
+        force = -(pressure[rows] * s.wall_area[rows])[:, None] * normal
+        at = s.position[rows] + 0.5 * stepper.kernel.d0 * normal
+        loads = np.concatenate([force, np.cross(at - self.point, force)], axis=1)
+        walls = len(self.names)
+        for c in range(6):
+            self._step[:, c] += np.bincount(s.wall[rows], weights=loads[:, c], minlength=walls)
 
     # --- what the output takes --------------------------------------------------------------
 

@@ -30,7 +30,8 @@ def assemble(case: Case) -> Parts:
                        body_force=case.gravity.vector(), pressure_gradient=n.pressure_gradient,
                        collision_distance=n.collision_distance, restitution=n.restitution,
                        wall_collision=n.wall_collision, wall_pressure=n.wall_pressure,
-                       fluid_collision=n.fluid_collision)
+                       fluid_collision=n.fluid_collision,
+                       wall_particle_pressure=n.wall_particle_pressure)
     limits = TimeStepLimits(d0, n.sound_speed, n.courant_acoustic, n.courant_advective,
                             n.courant_viscous, n.fixed_dt)
     return Parts(state, domain, KernelConstants.for_lattice(d0, case.particles.re),

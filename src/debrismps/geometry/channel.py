@@ -27,10 +27,12 @@ def build_channel(length: float, width: float, gap: float, d0: float,
     normals[: len(lower_plate), 2] = 1.0
     normals[len(lower_plate):, 2] = -1.0
     wall = np.where(np.arange(len(walls)) < len(lower_plate), 0, 1)
+    first = (walls[:, 2] > -d0) & (walls[:, 2] < (nz + 1) * d0)  # next to the gap
+    area = np.where(first, d0 * d0, 0.0)
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
         ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals,
-                                  wall=wall),
+                                  wall=wall, wall_area=area),
     ])
     margin = (t + 1) * d0
     top = nz * d0 + margin if upper_plate else 3.0 * nz * d0 + margin  # room for a free surface

@@ -41,6 +41,12 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
     right_normal = np.zeros_like(right)
     left_normal[:, 1] = 1.0
     right_normal[:, 1] = -1.0
+    # the first layers stand for d0^2 of their wall's surface each (``ParticleState.wall_area``);
+    # the bed's under the side walls for none
+    bed_area = np.where((bed_points[:, 2] > -d0) & (bed_points[:, 1] > 0)
+                        & (bed_points[:, 1] < ny * d0), d0 * d0, 0.0)
+    left_area = np.where(left[:, 1] > -d0, d0 * d0, 0.0)
+    right_area = np.where(right[:, 1] < (ny + 1) * d0, d0 * d0, 0.0)
     layers = int(round(min(initial_depth, side_wall_height) / d0))
     fluid = cell_centres((range(0, nx), range(0, ny), range(0, layers)), d0)
     fluid_velocity = np.zeros_like(fluid)
@@ -49,10 +55,11 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID),
                                   velocity=fluid_velocity),
         ParticleState.from_arrays(bed_points, np.full(len(bed_points), bed_kind), normal=bed_normal,
-                                  wall=0),
-        ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal, wall=1),
+                                  wall=0, wall_area=bed_area),
+        ParticleState.from_arrays(left, np.full(len(left), side_kind), normal=left_normal, wall=1,
+                                  wall_area=left_area),
         ParticleState.from_arrays(right, np.full(len(right), side_kind), normal=right_normal,
-                                  wall=2),
+                                  wall=2, wall_area=right_area),
     ])
     margin = (t + 1) * d0
     lower = (first * d0 - margin, -t * d0 - margin, -t * d0 - margin)

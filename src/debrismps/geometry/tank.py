@@ -21,13 +21,15 @@ TANK_WALLS = ("bed", "wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max")
 FACE_WALL = np.array([1, 2, 3, 4, 0, -1])
 
 
-def wall_faces(position: np.ndarray, inner_upper: np.ndarray,
-               walled: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """(unit normal into the fluid, face index) of the wall face each wall particle lies
-    behind.
+def wall_faces(position: np.ndarray, inner_upper: np.ndarray, walled: tuple[bool, ...],
+               d0: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(unit normal into the fluid, face index, surface area) of the wall face each wall
+    particle lies behind.
 
     ``walled`` says which of the six faces (x-, x+, y-, y+, z-, z+) carry a wall. A particle in
-    a corner takes the face it lies deepest behind.
+    a corner takes the face it lies deepest behind. A particle of the first layer, d0/2 behind
+    its face and behind no other, stands for d0^2 of the face; an edge's, whose surface point
+    lies behind the other face, and the deeper layers' for none.
     """
     depth = np.stack([-position[:, 0], position[:, 0] - inner_upper[0],
                       -position[:, 1], position[:, 1] - inner_upper[1],
@@ -38,7 +40,9 @@ def wall_faces(position: np.ndarray, inner_upper: np.ndarray,
     axis = face // 2
     sign = np.where(face % 2 == 0, 1.0, -1.0)
     normals[np.arange(len(position)), axis] = sign
-    return normals, face
+    behind = np.count_nonzero(depth > 0.0, axis=1)
+    first = (depth.max(axis=1) < d0) & (behind == 1)
+    return normals, face, np.where(first, d0 * d0, 0.0)
 
 
 def build_tank(length: float, width: float, height: float,
@@ -57,13 +61,13 @@ def build_tank(length: float, width: float, height: float,
     walls = shell[~interior]
     wall_kind = Kind.WALL_SLIP if wall == "slip" else Kind.WALL_NOSLIP
     inner_upper = np.array([nx * d0, ny * d0, np.inf])
-    normals, faces = wall_faces(walls, inner_upper, (True, True, not periodic_y, not periodic_y,
-                                                     True, False))
+    normals, faces, areas = wall_faces(walls, inner_upper, (True, True, not periodic_y,
+                                                           not periodic_y, True, False), d0)
 
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
         ParticleState.from_arrays(walls, np.full(len(walls), wall_kind), normal=normals,
-                                  wall=FACE_WALL[faces]),
+                                  wall=FACE_WALL[faces], wall_area=areas),
     ])
     margin = (t + 1) * d0
     lower = (-margin, 0.0 if periodic_y else -margin, -margin)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-VERSION = 2  # 2: the particles' ``wall`` (which named wall)
+VERSION = 3  # 2: the particles' ``wall`` (which named wall); 3: their ``wall_area``
 PATTERN = "checkpoint_*.npz"
 
 

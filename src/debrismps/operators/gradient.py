@@ -14,7 +14,8 @@ With ``along_wall_normals`` a wall neighbour j enters with r_ij replaced by its 
 wall normal n_j, (r_ij . n_j) n_j: a wall particle stands for a piece of a smooth wall, which
 pushes along its normal only. Along r_ij the wall particles' lattice pushes a particle sliding
 over it back and forth along the wall, and that costs downslope momentum at every bump
-(docs/method.md, "Walls without numerical friction").
+(docs/method.md, "Walls without numerical friction"). ``renormalised_gradient_at`` then gives
+the gradient along the wall back, which the projection had cut (docs/walls.md).
 """
 
 from numba import njit
@@ -30,6 +31,13 @@ SUM_MINUS_MIN = 3
 
 GRADIENT_FORMS = {"difference": DIFFERENCE, "min_pressure": MIN_PRESSURE, "sum": SUM,
          "sum_minus_min": SUM_MINUS_MIN}
+
+# How a wall neighbour enters the pressure gradient (``[numerics] wall_pressure``): along the
+# pair, along its wall's normal, or along its normal with the moment renormalised.
+WALL_PAIR = 0
+WALL_NORMAL = 1
+WALL_RENORMALISED = 2
+WALL_GRADIENTS = {"pair": WALL_PAIR, "normal": WALL_NORMAL, "renormalised": WALL_RENORMALISED}
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -84,3 +92,79 @@ def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
         shift = -field[i]
     scale = DIMENSIONS / n0
     return scale * (gx + shift * ex), scale * (gy + shift * ey), scale * (gz + shift * ez)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def wall_tangential_moment(neighbourhood, i):
+    """T = sum over i's wall neighbours j of t_ij (x) t_ij w_ij/|r_ij|^2, t_ij = r_ij -
+    (r_ij . n_j) n_j the part of r_ij along the wall: what the projection on the wall normals
+    takes from the tangential block of the gradient's moment sum_j r_ij (x) r_ij w_ij/|r_ij|^2,
+    which is (n0/Ds) I on a full lattice. (The tangential-normal block it takes as well is left
+    out: it vanishes where i sits over a wall particle and not between two, so with it the
+    normal gradient would leak along the wall from bump to bump of the wall's lattice.)"""
+    position, _, normal, start, neighbours, re, period = neighbourhood
+    t00 = 0.0
+    t01 = 0.0
+    t02 = 0.0
+    t11 = 0.0
+    t12 = 0.0
+    t22 = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        dx, dy, dz, _, _, f = gradient_pair(position, i, j, period, re)
+        nx = normal[j, 0]
+        ny = normal[j, 1]
+        nz = normal[j, 2]
+        along = dx * nx + dy * ny + dz * nz
+        unit = nx * nx + ny * ny + nz * nz  # 1 for a wall particle, 0 for any other
+        ax = unit * (dx - along * nx)
+        ay = unit * (dy - along * ny)
+        az = unit * (dz - along * nz)
+        t00 += f * ax * ax
+        t01 += f * ax * ay
+        t02 += f * ax * az
+        t11 += f * ay * ay
+        t12 += f * ay * az
+        t22 += f * az * az
+    return t00, t01, t02, t01, t11, t12, t02, t12, t22
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def renormalised_gradient_at(neighbourhood, field, n0, form, i):
+    """``gradient_at`` with the wall neighbours along their normals, solved with the moment
+    M = I - (Ds/n0) T (``wall_tangential_moment``) that the projection leaves: a field linear
+    along a wall then has its gradient along the wall back, which the projection had cut by
+    the wall particles' share of the moment. M = I where i has no wall neighbour."""
+    gx, gy, gz = gradient_at(neighbourhood, field, n0, form, True, i)
+    t00, t01, t02, t10, t11, t12, t20, t21, t22 = wall_tangential_moment(neighbourhood, i)
+    s = DIMENSIONS / n0
+    m00 = 1.0 - s * t00
+    m01 = -s * t01
+    m02 = -s * t02
+    m10 = -s * t10
+    m11 = 1.0 - s * t11
+    m12 = -s * t12
+    m20 = -s * t20
+    m21 = -s * t21
+    m22 = 1.0 - s * t22
+    c00 = m11 * m22 - m12 * m21
+    c01 = m02 * m21 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    c10 = m12 * m20 - m10 * m22
+    c11 = m00 * m22 - m02 * m20
+    c12 = m02 * m10 - m00 * m12
+    c20 = m10 * m21 - m11 * m20
+    c21 = m01 * m20 - m00 * m21
+    c22 = m00 * m11 - m01 * m10
+    det = m00 * c00 + m01 * c10 + m02 * c20
+    return ((c00 * gx + c01 * gy + c02 * gz) / det, (c10 * gx + c11 * gy + c12 * gz) / det,
+            (c20 * gx + c21 * gy + c22 * gz) / det)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def gradient_with_walls_at(neighbourhood, field, n0, form, wall_gradient, i):
+    """The gradient with the wall neighbours entering as ``wall_gradient`` says
+    (``WALL_GRADIENTS``)."""
+    if wall_gradient == WALL_RENORMALISED:
+        return renormalised_gradient_at(neighbourhood, field, n0, form, i)
+    return gradient_at(neighbourhood, field, n0, form, wall_gradient == WALL_NORMAL, i)

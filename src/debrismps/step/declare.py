@@ -33,7 +33,7 @@ STEP_SOURCES = {
                      "neighbourhood"), "neighbour list"),
     **dict.fromkeys(("re", "n0", "lam", "d0"), "kernel"),
     **dict.fromkeys(("density", "sound_speed", "restitution", "wall_rule", "fluid_rule",
-                     "limit2", "form", "along_wall_normals"), "fluid model"),
+                     "limit2", "form", "wall_gradient"), "fluid model"),
     "body_force": "gravity and [gravity] body_force", "dt": "the step's time step",
 }
 STEP_NAMES = tuple(STEP_SOURCES)

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from ..domain import Domain
 from ..operators.kernel import KernelConstants
+from ..operators.gradient import WALL_GRADIENTS
 from ..physics.collision import FLUID_RULES, WALL_RULES
 from ..rheology.base import Rheology
 from ..state import ParticleState
@@ -21,8 +22,9 @@ class FluidModel:
     collision_distance: float = 0.9  # in d0
     restitution: float = 0.2
     wall_collision: str = "normal"  # physics.collision.WALL_RULES
-    wall_pressure: str = "normal"  # "normal": wall neighbours push along their wall normal
+    wall_pressure: str = "normal"  # operators.gradient.WALL_GRADIENTS
     fluid_collision: str = "velocity"  # physics.collision.FLUID_RULES
+    wall_particle_pressure: str = "density"  # or "fluid": continued from the fluid's
 
     @property
     def wall_rule(self) -> int:
@@ -33,8 +35,8 @@ class FluidModel:
         return FLUID_RULES[self.fluid_collision]
 
     @property
-    def along_wall_normals(self) -> bool:
-        return self.wall_pressure == "normal"
+    def wall_gradient(self) -> int:
+        return WALL_GRADIENTS[self.wall_pressure]
 
 
 @dataclass(frozen=True)

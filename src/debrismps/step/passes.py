@@ -123,3 +123,4 @@ def fluid_speed_stats(velocity, kind):  # which a parallel loop would cost more 
         largest = max(largest, speed2)
         total += speed2
     return math.sqrt(largest), total
+

@@ -19,6 +19,7 @@ from ..neighbours import is_fixed_at
 from ..operators.gradient import GRADIENT_FORMS
 from ..physics.pressure_gradient import correct_at
 from .declare import STEP_NAMES, STEP_SOURCES, ParticlePass, ParticleSet, neighbourhood_of
+from ..physics.wall_pressure import wall_pressure_from_fluid_at
 from .passes import collide_and_compress_at, predict_at
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
@@ -45,6 +46,14 @@ FLUID_SET = ParticleSet("fluid", is_fluid_at)
 MOBILE_SET = ParticleSet("mobile", is_mobile_at)
 LISTED_SET = ParticleSet("listed", is_listed_at)
 
+
+@njit(inline="always", cache=True)
+def is_listed_wall_at(active, kind, i):
+    return active[i] and is_fixed_at(kind, i)
+
+
+LISTED_WALLS_SET = ParticleSet("listed_walls", is_listed_wall_at)
+
 # The rules write the step's double buffer (``cpu.stepper``) through their outputs.
 INTO_WORK = (("position_out", "position_work"), ("velocity_out", "velocity_work"))
 KEPT = (("position", "position_work"), ("velocity", "velocity_work"))
@@ -53,23 +62,25 @@ PREDICT = ParticlePass("predict", predict_at, "mobile", renames=INTO_WORK, keep=
 COLLIDE_AND_COMPRESS = ParticlePass("collide_and_compress", collide_and_compress_at, "listed",
                                     renames=INTO_WORK, reduce=("sum",), keep=KEPT,
                                     swap=("position", "velocity"))
+WALL_PRESSURE = ParticlePass("wall_pressure", wall_pressure_from_fluid_at, "listed_walls")
 CORRECT = ParticlePass("correct", correct_at, "fluid", renames=INTO_WORK, keep=KEPT,
                        swap=("position", "velocity"))
 
 
-def step_passes(law, boundaries, forces=()) -> tuple:
+def step_passes(law, boundaries, forces=(), wall_pressure_from_fluid: bool = False) -> tuple:
     """The step: (phase, pass, owner) in order; the owner (the law, a force such as the bed's
     friction, a boundary or None for the step's own) supplies the pass's constants and
     fields."""
+    walls = (("collision_density", WALL_PRESSURE, None),) if wall_pressure_from_fluid else ()
     return (tuple(("viscosity", p, owner) for owner in (law, *forces) for p in owner.passes)
-            + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None),
-               ("pressure_gradient", CORRECT, None))
+            + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None))
+            + walls + (("pressure_gradient", CORRECT, None),)
             + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
 
 
 def particle_sets(plug_ins) -> tuple:
     """(set, owner) for the step's own sets and those the plug-ins declare."""
-    return ((FLUID_SET, None), (MOBILE_SET, None), (LISTED_SET, None),
+    return ((FLUID_SET, None), (MOBILE_SET, None), (LISTED_SET, None), (LISTED_WALLS_SET, None),
             *((s, owner) for owner in plug_ins for s in owner.sets))
 
 
@@ -83,7 +94,8 @@ class StepPlan:
 
     def __init__(self, rheology, boundaries, kernel, domain, model, cutoff: float,
                  forces=()):
-        self.passes = step_passes(rheology, boundaries, forces)
+        self.passes = step_passes(rheology, boundaries, forces,
+                                  model.wall_particle_pressure == "fluid")
         self.forces = tuple(forces)
         self.owners = (rheology, *forces, *boundaries)
         self.sets = particle_sets(self.owners)
@@ -96,7 +108,7 @@ class StepPlan:
                        "fluid_rule": model.fluid_rule,
                        "limit2": (model.collision_distance * kernel.d0) ** 2,
                        "form": GRADIENT_FORMS[model.pressure_gradient],
-                       "along_wall_normals": model.along_wall_normals}
+                       "wall_gradient": model.wall_gradient}
         self._check()
         self.pair_passes = sum(p.visits_neighbours for _, p, _ in self.passes)
 

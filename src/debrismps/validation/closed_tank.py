@@ -54,8 +54,12 @@ def column_sets(position: np.ndarray, size: np.ndarray, d0: float) -> dict[str, 
 
 
 def run(out: Path, progress: bool = True, d0: float | None = None,
-        end_time: float | None = None) -> CaseResult:
-    case = example_case("closed_tank", run_overrides(d0, end_time))
+        end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
+    """The case as the example has it, or with other ``[numerics]`` (a wall model's switches)."""
+    overrides = run_overrides(d0, end_time)
+    if numerics:
+        overrides["numerics"] = dict(numerics)
+    case = example_case("closed_tank", overrides)
     g = case.geometry
     d0 = case.particles.d0
     rho = case.fluid.density

@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from ..fastmath import FAST_MATH
 from ..operators.divergence import divergence_at
-from ..operators.gradient import gradient_at
+from ..operators.gradient import gradient_with_walls_at
 from ..operators.kernel import DIMENSIONS, weight
 from ..operators.pair import gradient_pair, pair_vector
 from ..operators.shear_rate import shear_rate_at
@@ -34,10 +34,10 @@ def number_density(neighbourhood, out):
         out[i] = total
 
 @njit(parallel=True, fastmath=FAST_MATH, cache=True)
-def gradient(neighbourhood, field, n0, form, along_wall_normals, out):
-    """Gradient of a scalar field at every particle."""
+def gradient(neighbourhood, field, n0, form, wall_gradient, out):
+    """Gradient of a scalar field at every particle (``gradient_with_walls_at``)."""
     for i in prange(field.shape[0]):
-        gx, gy, gz = gradient_at(neighbourhood, field, n0, form, along_wall_normals, i)
+        gx, gy, gz = gradient_with_walls_at(neighbourhood, field, n0, form, wall_gradient, i)
         out[i, 0] = gx
         out[i, 1] = gy
         out[i, 2] = gz
