@@ -317,7 +317,7 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
     from debrismps.operators.gradient import MIN_PRESSURE, WALL_GRADIENTS
     from debrismps.step.declare import neighbourhood_of
     from debrismps.cpu.drivers import run_pass
-    from debrismps.step.plan import COLLIDE_AND_COMPRESS, CORRECT
+    from debrismps.step.plan import COLLIDE_AND_COMPRESS, CORRECT, CORRECT_RENORMALISED
     from test_operators import wall_normals_for
 
     position, domain, kernel, nl = disordered
@@ -338,6 +338,7 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
              "wall_gradient": WALL_GRADIENTS[wall_gradient],
              "dt": 1e-4, "active": np.ones(n, dtype=np.bool_), "fixed_density": np.zeros(n)}
     names["neighbourhood"] = neighbourhood_of(names)
+    correct = CORRECT_RENORMALISED if wall_gradient == "renormalised" else CORRECT
 
     def on_cpu(**changed):
         """Collisions with density and pressure, then the correction, as the step runs them."""
@@ -348,7 +349,7 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
                    position=out["position_work"], position_work=np.empty((n, 3)))
         out["neighbourhood"] = neighbourhood_of(out)
         collided_at = out["position"]
-        run_pass(CORRECT, out, fluid_set)
+        run_pass(correct, out, fluid_set)
         return collisions, out, collided_at
 
     collisions, cpu, cpu_collided_at = on_cpu()
@@ -370,7 +371,7 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
              position=collided_at, position_work=cuda.device_array((n, 3)))
     d["neighbourhood"] = neighbourhood_of(d)
     is_fluid = cuda.to_device((kind == Kind.FLUID).astype(np.uint8))
-    drivers.run_pass(CORRECT, d, n, is_fluid, summary, ())
+    drivers.run_pass(correct, d, n, is_fluid, summary, ())
     for cpu_value, device_value in ((cpu["velocity"], collided),
                                     (cpu_collided_at, collided_at),
                                     (cpu["pressure"], d["pressure"]),
@@ -380,3 +381,21 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
         scale = max(float(np.abs(cpu_value).max()), 1e-300)
         assert float(np.abs(host - cpu_value).max()) / scale <= RELATIVE
     assert int(summary.copy_to_host()[0]) == collisions
+
+
+def test_the_candidate_wall_rules_on_the_device_match_cpu():
+    """``wall_particle_pressure = "fluid"`` (its pass over the listed walls) and
+    ``wall_pressure = "renormalised"`` (its correction rule) in a small closed tank."""
+    case = parse_case({
+        "case": {"name": "tiny_closed_tank"},
+        "geometry": {"type": "tank", "length": 0.1, "width": 0.06, "height": 0.12,
+                     "fluid_depth": 0.08, "periodic_y": False, "wall": "noslip"},
+        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
+        "numerics": {"sound_speed": 10.0, "wall_particle_pressure": "fluid",
+                     "wall_pressure": "renormalised"},
+        "time": {"end_time": 0.01}})
+    cpu, gpu = step_both(case, steps=3)
+    names = [p.name for _, p, _ in cpu.plan.passes]
+    assert names.index("wall_pressure") == names.index("collide_and_compress") + 1
+    walls = cpu.state.kind != Kind.FLUID
+    assert np.any(cpu.state.pressure[walls] > 0)

@@ -159,12 +159,3 @@ def renormalised_gradient_at(neighbourhood, field, n0, form, i):
     det = m00 * c00 + m01 * c10 + m02 * c20
     return ((c00 * gx + c01 * gy + c02 * gz) / det, (c10 * gx + c11 * gy + c12 * gz) / det,
             (c20 * gx + c21 * gy + c22 * gz) / det)
-
-
-@njit(inline="always", fastmath=FAST_MATH, cache=True)
-def gradient_with_walls_at(neighbourhood, field, n0, form, wall_gradient, i):
-    """The gradient with the wall neighbours entering as ``wall_gradient`` says
-    (``WALL_GRADIENTS``)."""
-    if wall_gradient == WALL_RENORMALISED:
-        return renormalised_gradient_at(neighbourhood, field, n0, form, i)
-    return gradient_at(neighbourhood, field, n0, form, wall_gradient == WALL_NORMAL, i)

@@ -2,22 +2,21 @@
 
 u = u* - dt grad(p)/rho and x = x* + dt (u - u*) for every fluid particle, with the MPS
 gradient of ``operators.gradient`` in the form the case chooses (``numerics.pressure_gradient``)
-and wall neighbours pushing along their wall's normal (``wall_pressure = "normal"``, and
-``"renormalised"``: ``operators.gradient.renormalised_gradient_at``) or along the pair.
+and wall neighbours pushing along their wall's normal (``wall_pressure = "normal"``) or along
+the pair (``"pair"``): ``correct_at``; or along their normals with the gradient's moment along
+the wall completed (``"renormalised"``: ``correct_renormalised_at``). The step's plan takes
+one rule or the other, so that each driver holds one gradient loop.
 """
 
 from numba import njit
 
 from ..fastmath import FAST_MATH
-from ..operators.gradient import gradient_with_walls_at
+from ..operators.gradient import WALL_NORMAL, gradient_at, renormalised_gradient_at
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def correct_at(neighbourhood, velocity, pressure, n0, form, wall_gradient, density, dt,
-               position_out, velocity_out, i):
-    """Steps 6-7 for particle i: u = u* - dt grad(p)/rho, x = x* + dt (u - u*)."""
-    position = neighbourhood[0]
-    gx, gy, gz = gradient_with_walls_at(neighbourhood, pressure, n0, form, wall_gradient, i)
+def moved_by(position, velocity, gx, gy, gz, density, dt, position_out, velocity_out, i):
+    """u = u* - dt grad(p)/rho, x = x* + dt (u - u*) for particle i, grad(p) = (gx, gy, gz)."""
     ax = -gx / density
     ay = -gy / density
     az = -gz / density
@@ -27,3 +26,19 @@ def correct_at(neighbourhood, velocity, pressure, n0, form, wall_gradient, densi
     position_out[i, 0] = position[i, 0] + dt * dt * ax
     position_out[i, 1] = position[i, 1] + dt * dt * ay
     position_out[i, 2] = position[i, 2] + dt * dt * az
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def correct_at(neighbourhood, velocity, pressure, n0, form, wall_gradient, density, dt,
+               position_out, velocity_out, i):
+    """Steps 6-7 for particle i, the walls along their normals or along the pair."""
+    gx, gy, gz = gradient_at(neighbourhood, pressure, n0, form, wall_gradient == WALL_NORMAL, i)
+    moved_by(neighbourhood[0], velocity, gx, gy, gz, density, dt, position_out, velocity_out, i)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def correct_renormalised_at(neighbourhood, velocity, pressure, n0, form, density, dt,
+                            position_out, velocity_out, i):
+    """Steps 6-7 for particle i with ``renormalised_gradient_at``."""
+    gx, gy, gz = renormalised_gradient_at(neighbourhood, pressure, n0, form, i)
+    moved_by(neighbourhood[0], velocity, gx, gy, gz, density, dt, position_out, velocity_out, i)

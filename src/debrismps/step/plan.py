@@ -17,7 +17,8 @@ from numba import njit
 from ..kinds import FLUID
 from ..neighbours import is_fixed_at
 from ..operators.gradient import GRADIENT_FORMS
-from ..physics.pressure_gradient import correct_at
+from ..operators.gradient import WALL_RENORMALISED
+from ..physics.pressure_gradient import correct_at, correct_renormalised_at
 from .declare import STEP_NAMES, STEP_SOURCES, ParticlePass, ParticleSet, neighbourhood_of
 from ..physics.wall_pressure import wall_pressure_from_fluid_at
 from .passes import collide_and_compress_at, predict_at
@@ -65,16 +66,21 @@ COLLIDE_AND_COMPRESS = ParticlePass("collide_and_compress", collide_and_compress
 WALL_PRESSURE = ParticlePass("wall_pressure", wall_pressure_from_fluid_at, "listed_walls")
 CORRECT = ParticlePass("correct", correct_at, "fluid", renames=INTO_WORK, keep=KEPT,
                        swap=("position", "velocity"))
+CORRECT_RENORMALISED = ParticlePass("correct", correct_renormalised_at, "fluid",
+                                    renames=INTO_WORK, keep=KEPT, swap=("position", "velocity"))
 
 
-def step_passes(law, boundaries, forces=(), wall_pressure_from_fluid: bool = False) -> tuple:
+def step_passes(law, boundaries, forces=(), model=None) -> tuple:
     """The step: (phase, pass, owner) in order; the owner (the law, a force such as the bed's
     friction, a boundary or None for the step's own) supplies the pass's constants and
-    fields."""
-    walls = (("collision_density", WALL_PRESSURE, None),) if wall_pressure_from_fluid else ()
+    fields. The fluid ``model`` chooses the wall rules' passes."""
+    walls = (("collision_density", WALL_PRESSURE, None),) \
+        if model is not None and model.wall_particle_pressure == "fluid" else ()
+    correct = CORRECT_RENORMALISED \
+        if model is not None and model.wall_gradient == WALL_RENORMALISED else CORRECT
     return (tuple(("viscosity", p, owner) for owner in (law, *forces) for p in owner.passes)
             + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None))
-            + walls + (("pressure_gradient", CORRECT, None),)
+            + walls + (("pressure_gradient", correct, None),)
             + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
 
 
@@ -94,8 +100,7 @@ class StepPlan:
 
     def __init__(self, rheology, boundaries, kernel, domain, model, cutoff: float,
                  forces=()):
-        self.passes = step_passes(rheology, boundaries, forces,
-                                  model.wall_particle_pressure == "fluid")
+        self.passes = step_passes(rheology, boundaries, forces, model)
         self.forces = tuple(forces)
         self.owners = (rheology, *forces, *boundaries)
         self.sets = particle_sets(self.owners)

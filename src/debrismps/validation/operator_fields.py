@@ -16,7 +16,7 @@ from numba import njit, prange
 
 from ..fastmath import FAST_MATH
 from ..operators.divergence import divergence_at
-from ..operators.gradient import gradient_with_walls_at
+from ..operators.gradient import WALL_NORMAL, WALL_RENORMALISED, gradient_at, renormalised_gradient_at
 from ..operators.kernel import DIMENSIONS, weight
 from ..operators.pair import gradient_pair, pair_vector
 from ..operators.shear_rate import shear_rate_at
@@ -35,9 +35,14 @@ def number_density(neighbourhood, out):
 
 @njit(parallel=True, fastmath=FAST_MATH, cache=True)
 def gradient(neighbourhood, field, n0, form, wall_gradient, out):
-    """Gradient of a scalar field at every particle (``gradient_with_walls_at``)."""
+    """Gradient of a scalar field at every particle, the walls entering as ``wall_gradient``
+    (``operators.gradient.WALL_GRADIENTS``) says."""
     for i in prange(field.shape[0]):
-        gx, gy, gz = gradient_with_walls_at(neighbourhood, field, n0, form, wall_gradient, i)
+        if wall_gradient == WALL_RENORMALISED:
+            gx, gy, gz = renormalised_gradient_at(neighbourhood, field, n0, form, i)
+        else:
+            gx, gy, gz = gradient_at(neighbourhood, field, n0, form, wall_gradient == WALL_NORMAL,
+                                     i)
         out[i, 0] = gx
         out[i, 1] = gy
         out[i, 2] = gz
