@@ -90,7 +90,8 @@ class WallLoads:
         self._sum = np.zeros((len(self.names), 6))
         self._samples = 0
         self._step = None  # this step's loads while it is sampled
-        self._parts = None
+        self._parts = self._surface = None
+        self._cut_from = None  # (list build, fluid set) the parts were cut from
 
     @classmethod
     def attached_to(cls, stepper, every: int = 1, point=(0.0, 0.0, 0.0)) -> "WallLoads":
@@ -138,7 +139,13 @@ class WallLoads:
     # --- one sampled step ------------------------------------------------------------------
 
     def _prepare(self, stepper) -> None:
+        """Each wall's part of the list, cut anew only when the list or the fluid changed."""
         nl = stepper.neighbour_list
+        cut_from = (nl.builds, stepper.fluid)
+        if self._cut_from is not None and cut_from[0] == self._cut_from[0] \
+                and cut_from[1] is self._cut_from[1]:
+            return
+        self._cut_from = cut_from
         starts, flat = wall_parts(nl.start, nl.neighbours, stepper.state.wall, stepper.fluid,
                                   len(self.names))
         self._parts = [(w, starts[w], flat, np.flatnonzero(np.diff(starts[w])))

@@ -123,4 +123,3 @@ def fluid_speed_stats(velocity, kind):  # which a parallel loop would cost more 
         largest = max(largest, speed2)
         total += speed2
     return math.sqrt(largest), total
-

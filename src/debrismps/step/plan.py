@@ -16,11 +16,10 @@ from numba import njit
 
 from ..kinds import FLUID
 from ..neighbours import is_fixed_at
-from ..operators.gradient import GRADIENT_FORMS
-from ..operators.gradient import WALL_RENORMALISED
+from ..operators.gradient import GRADIENT_FORMS, WALL_RENORMALISED
 from ..physics.pressure_gradient import correct_at, correct_renormalised_at
-from .declare import STEP_NAMES, STEP_SOURCES, ParticlePass, ParticleSet, neighbourhood_of
 from ..physics.wall_pressure import wall_pressure_from_fluid_at
+from .declare import STEP_NAMES, STEP_SOURCES, ParticlePass, ParticleSet, neighbourhood_of
 from .passes import collide_and_compress_at, predict_at
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
@@ -70,24 +69,27 @@ CORRECT_RENORMALISED = ParticlePass("correct", correct_renormalised_at, "fluid",
                                     renames=INTO_WORK, keep=KEPT, swap=("position", "velocity"))
 
 
-def step_passes(law, boundaries, forces=(), model=None) -> tuple:
+def step_passes(law, boundaries, forces, model) -> tuple:
     """The step: (phase, pass, owner) in order; the owner (the law, a force such as the bed's
     friction, a boundary or None for the step's own) supplies the pass's constants and
     fields. The fluid ``model`` chooses the wall rules' passes."""
     walls = (("collision_density", WALL_PRESSURE, None),) \
-        if model is not None and model.wall_particle_pressure == "fluid" else ()
-    correct = CORRECT_RENORMALISED \
-        if model is not None and model.wall_gradient == WALL_RENORMALISED else CORRECT
+        if model.wall_particle_pressure == "fluid" else ()
+    correct = CORRECT_RENORMALISED if model.wall_gradient == WALL_RENORMALISED else CORRECT
     return (tuple(("viscosity", p, owner) for owner in (law, *forces) for p in owner.passes)
             + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None))
             + walls + (("pressure_gradient", correct, None),)
             + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
 
 
-def particle_sets(plug_ins) -> tuple:
-    """(set, owner) for the step's own sets and those the plug-ins declare."""
-    return ((FLUID_SET, None), (MOBILE_SET, None), (LISTED_SET, None), (LISTED_WALLS_SET, None),
-            *((s, owner) for owner in plug_ins for s in owner.sets))
+def particle_sets(plug_ins, passes) -> tuple:
+    """(set, owner) for the step's own sets and those the plug-ins declare: the fluid, mobile
+    and listed particles always (the steppers use them), the listed walls where a pass of
+    ``passes`` visits them (each set is found anew at every build of the list)."""
+    own = (FLUID_SET, MOBILE_SET, LISTED_SET) \
+        + ((LISTED_WALLS_SET,) if any(p.over == LISTED_WALLS_SET.name for _, p, _ in passes)
+           else ())
+    return (*((s, None) for s in own), *((s, owner) for owner in plug_ins for s in owner.sets))
 
 
 class StepPlan:
@@ -103,7 +105,7 @@ class StepPlan:
         self.passes = step_passes(rheology, boundaries, forces, model)
         self.forces = tuple(forces)
         self.owners = (rheology, *forces, *boundaries)
-        self.sets = particle_sets(self.owners)
+        self.sets = particle_sets(self.owners, self.passes)
         self.constants = {None: {}}
         for owner in self.owners:
             self.constants[owner] = owner.constants(kernel, domain, cutoff)
