@@ -27,14 +27,24 @@ SWITCHES = {
     "wall particles' pressure from the fluid, the gradient renormalised":
         {"wall_particle_pressure": "fluid", "wall_pressure": "renormalised"},
     "wall pressure along the normal only": {"wall_collision": "pair"},
+    "pressure gradient in pairs p_i + p_j": {"pressure_gradient": "sum"},
+    "pressure gradient in pairs p_i + p_j, wall particles' pressure from the fluid":
+        {"pressure_gradient": "sum", "wall_particle_pressure": "fluid"},
+    "pressure gradient in pairs p_i + p_j, the candidate wall rules":
+        {"pressure_gradient": "sum", "wall_particle_pressure": "fluid",
+         "wall_pressure": "renormalised"},
     "default walls, collisions at 0.5 d0": {"collision_distance": 0.5},
     "textbook walls, collisions at 0.5 d0": {"wall_collision": "pair", "wall_pressure": "pair",
                                              "collision_distance": 0.5},
 }
 CASES = {
     "sliding_layer": lambda out: sliding_layer.run(out, progress=False, refined=False),
+    "sliding_layer_oblique": lambda out: sliding_layer.run(out, progress=False, refined=False,
+                                                           name="sliding_layer_oblique"),
+    "uniform_tsubaki_oblique": lambda out: uniform_flow.run_tsubaki_oblique(out, progress=False),
     "hydrostatic": lambda out: hydrostatic.run(out, progress=False),
     "closed_tank": lambda out: closed_tank.run(out, progress=False),
+    "closed_tank_inclined": lambda out: closed_tank.run_inclined(out, progress=False),
     "poiseuille": lambda out: poiseuille.run(out, progress=False),
     "dam_break": lambda out: dam_break.run(out, progress=False),
     "uniform_tsubaki": lambda out: uniform_flow.run_tsubaki(out, progress=False),

@@ -36,6 +36,7 @@ BASES = {name: read_case_table(EXAMPLES / f"{name}.toml", overrides)
          for name, overrides in [("dam_break", {}), ("film_newtonian", {}),
                                  ("hydrostatic_tank", {}), ("poiseuille", {}),
                                  ("sliding_layer", {}), ("uniform_tsubaki", {}),
+                                 ("closed_tank_inclined", {}),
                                  ("flume_surge", {"particles.d0": 0.01}),
                                  ("flume_tsubaki", {"particles.d0": 0.01})]}
 

@@ -44,10 +44,12 @@ def test_closed_tank_with_the_candidate_wall_rules(tmp_path):
         "wall_particle_pressure": "fluid", "wall_pressure": "renormalised"})
     d = result.details
     assert d["status"] == "completed"
-    assert d["bed_error"] <= closed_tank.BED_TOLERANCE, d
+    assert set(d["walls"]) == {"bed", "wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max"}
+    assert d["walls"]["bed"]["force_error"] <= closed_tank.BED_TOLERANCE, d
     for name, wall in d["walls"].items():
-        assert wall["force_error"] <= closed_tank.TOLERANCE, (name, wall)
-        assert wall["centre_error"] <= closed_tank.TOLERANCE, (name, wall)
+        if name != "bed":
+            assert wall["force_error"] <= closed_tank.TOLERANCE, (name, wall)
+            assert wall["centre_error"] <= closed_tank.TOLERANCE, (name, wall)
     assert set(d["column_errors"]) == {"wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max",
                                        "corners"}
     for name, error in d["column_errors"].items():

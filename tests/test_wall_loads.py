@@ -8,10 +8,11 @@ import json
 import numpy as np
 import pytest
 
-from debrismps.analysis.wall_loads import WallLoads, wall_parts
+from debrismps.analysis.wall_loads import WallLoads, surface_pressure, wall_parts
 from debrismps.backends import make_stepper
 from debrismps.case import CaseError, parse_case
 from debrismps.io.checkpoint import checkpoint_data, restore
+from debrismps.io.snapshots import read_snapshot
 from debrismps.io.timeseries import read_timeseries
 from debrismps.kinds import Kind
 from debrismps.run import run_case
@@ -118,3 +119,29 @@ def test_wall_forces_on_the_cuda_backend_are_refused():
     raw["numerics"]["backend"] = "cuda"
     with pytest.raises(CaseError, match="output.wall_forces"):
         parse_case(raw)
+
+
+def test_surface_pressure_of_still_water_is_exact_and_the_snapshots_carry_it(tmp_path):
+    # The pressure a wall bears, as the loads integrate it and the snapshots show it
+    # (``wall_pressure``): with the fluid at rho g (H - z) it is rho g (H - z_s) at each first-
+    # layer wall particle's surface point z_s, exactly, and 0 on every other particle.
+    case = parse_case(tiny_tank())
+    stepper = make_stepper(case)
+    s, g, depth = stepper.state, case.gravity.magnitude, 0.08
+    fluid = s.kind == Kind.FLUID
+    s.pressure[fluid] = 1000.0 * g * (depth - s.position[fluid, 2])
+    pressure = surface_pressure(stepper)
+    first = s.wall_area > 0
+    surface_z = s.position[first, 2] + 0.5 * case.particles.d0 * s.normal[first, 2]
+    wet = surface_z < depth - case.particles.d0  # a neighbour's reach below the surface
+    np.testing.assert_allclose(pressure[first][wet], 1000.0 * g * (depth - surface_z[wet]),
+                               rtol=1e-12)
+    assert np.all(pressure[~first] == 0.0)
+
+    run_case(case, tmp_path, progress=False, figures=False)
+    last = read_snapshot(sorted((tmp_path / "snapshots").glob("*.vtu"))[-1])
+    on_wall = np.isin(last["id"], s.id[first])
+    assert np.all(last["wall_pressure"][~on_wall] == 0.0)
+    bed = on_wall & (last["wall"] == 0)
+    # after 0.05 s of settling the bed bears the water's weight to the start-up's waves
+    assert last["wall_pressure"][bed].mean() == pytest.approx(1000.0 * g * depth, rel=0.3)

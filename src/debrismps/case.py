@@ -87,7 +87,28 @@ class DamBreakGeometry(Section):
         return (self.column_length, self.width, self.column_height)
 
 
-class ChannelGeometry(Section):
+QuaternionEntry = Annotated[int, Field(ge=-100, le=100)]  # past that the period is kilometres
+
+
+class TurnedLattice(Section):
+    """A plate geometry whose particle lattice may be turned against the plates."""
+
+    # The rotation of the lattice, an integer quaternion (w, x, y, z): the plates then cross the
+    # lattice at an angle, as a terrain's surface does (geometry/lattice.py). The turned lattice
+    # repeats over m d0 (m = w^2 + x^2 + y^2 + z^2 in lowest terms), so the length and width
+    # must be whole multiples of m d0. (1, 0, 0, 0): the lattice along the plates.
+    lattice_rotation: tuple[QuaternionEntry, QuaternionEntry, QuaternionEntry,
+                            QuaternionEntry] = (1, 0, 0, 0)
+
+    @model_validator(mode="after")
+    def _a_rotation(self):
+        if not any(self.lattice_rotation):
+            raise ValueError("lattice_rotation = [0, 0, 0, 0] is no rotation: give an integer "
+                             "quaternion [w, x, y, z] with a nonzero entry ([1, 0, 0, 0]: none)")
+        return self
+
+
+class ChannelGeometry(TurnedLattice):
     """Fluid between two parallel plates z = 0 and z = gap, periodic in x and y."""
 
     type: Literal["channel"]
@@ -100,7 +121,7 @@ class ChannelGeometry(Section):
         return (self.length, self.width, self.gap)
 
 
-class SlopeLayerGeometry(Section):
+class SlopeLayerGeometry(TurnedLattice):
     """A layer of depth ``depth`` on a bed at z = 0 with a free surface, periodic in x and y:
     with a slope it is the uniform-flow case."""
 
@@ -133,8 +154,85 @@ class FlumeGeometry(Section):
         return (self.length, self.width, min(self.initial_depth, self.side_wall_height))
 
 
+Vector = tuple[float, float, float]
+
+
+class PlaneWall(Section):
+    """The solid behind a plane (``geometry.shapes.HalfSpace``)."""
+
+    shape: Literal["plane"]
+    name: str
+    point: Vector  # a point of the plane, m
+    normal: Vector  # into the fluid; any length but zero
+    wall: WallKind = "noslip"
+
+    @model_validator(mode="after")
+    def _a_direction(self):
+        if not any(self.normal):
+            raise ValueError(f"wall {self.name!r}: normal = [0, 0, 0] has no direction; give "
+                             f"the direction from the plane into the fluid")
+        return self
+
+    def solid(self):
+        from .geometry.shapes import HalfSpace  # the geometry package reads cases
+        return HalfSpace(self.point, self.normal)
+
+
+class ParaboloidWall(Section):
+    """The solid below a bowl z = z_v + r^2 / (2 R) (``geometry.shapes.Paraboloid``)."""
+
+    shape: Literal["paraboloid"]
+    name: str
+    vertex: Vector  # the bowl's lowest point, m
+    radius: Positive  # its radius of curvature there, m
+    wall: WallKind = "noslip"
+
+    def solid(self):
+        from .geometry.shapes import Paraboloid
+        return Paraboloid(self.vertex, self.radius)
+
+
+class WallsGeometry(Section):
+    """Named walls of any orientation in the z-up frame, each a solid shape, and the fluid
+    filling a box outside them at t = 0 (``geometry.walls``). Particles leaving the box
+    [lower, upper] are removed."""
+
+    type: Literal["walls"]
+    lower: Vector  # the computational box, m
+    upper: Vector
+    periodic: tuple[bool, bool, bool] = (False, False, False)
+    fluid_lower: Vector  # the fluid at t = 0: this box, less the walls, m
+    fluid_upper: Vector
+    walls: tuple[Annotated[Union[PlaneWall, ParaboloidWall], Field(discriminator="shape")], ...]
+
+    @model_validator(mode="after")
+    def _boxes_and_names(self):
+        for name, lo, hi in (("", self.lower, self.upper),
+                             ("fluid_", self.fluid_lower, self.fluid_upper)):
+            for axis, a, b in zip("xyz", lo, hi):
+                if b <= a:
+                    raise ValueError(f"{name}upper = {list(hi)} is not above {name}lower = "
+                                     f"{list(lo)} along {axis}: the box is empty")
+        if any(a < lo for a, lo in zip(self.fluid_lower, self.lower)) or \
+                any(b > hi for b, hi in zip(self.fluid_upper, self.upper)):
+            raise ValueError(f"the fluid's box [{list(self.fluid_lower)}, "
+                             f"{list(self.fluid_upper)}] reaches outside the computational box "
+                             f"[{list(self.lower)}, {list(self.upper)}]: no particle lives there")
+        if not self.walls:
+            raise ValueError("walls = []: give at least one [[geometry.walls]]")
+        names = [w.name for w in self.walls]
+        doubled = sorted({n for n in names if names.count(n) > 1})
+        if doubled:
+            raise ValueError(f"walls: the name {doubled[0]!r} is given twice; each wall needs "
+                             f"its own name (forces.csv reports each)")
+        return self
+
+    def fluid_box(self) -> tuple[float, float, float]:
+        return tuple(b - a for a, b in zip(self.fluid_lower, self.fluid_upper))
+
+
 Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry,
-                           FlumeGeometry],
+                           FlumeGeometry, WallsGeometry],
                      Field(discriminator="type")]
 
 
@@ -283,8 +381,21 @@ class Case(Section):
         return self
 
     @model_validator(mode="after")
+    def _gauges_across_a_width(self):
+        if self.measurements.gauges and self.geometry.type == "walls":
+            raise ValueError("measurements.gauges average across a channel's width, and a "
+                             'geometry.type = "walls" has none; leave gauges out')
+        return self
+
+    @model_validator(mode="after")
     def _bed_law_on_a_free_slip_bed(self):
         if self.bed is None:
+            return self
+        if self.geometry.type == "walls":
+            if not any(w.wall == "slip" for w in self.geometry.walls):
+                raise ValueError(f'bed.law = "{self.bed.law}" acts on the free-slip walls, and '
+                                 f'this case has none: give the bed\'s [[geometry.walls]] '
+                                 f'wall = "slip"')
             return self
         key = "bed" if hasattr(self.geometry, "bed") else "wall"
         kind = getattr(self.geometry, key, None)
@@ -319,7 +430,23 @@ class Case(Section):
                 raise ValueError(f"geometry.{name} = {value} m is less than two particles "
                                  f"across at d0 = {d0} m")
         cutoff = (self.particles.re + self.numerics.neighbour_skin) * d0
+        from .geometry.lattice import lattice_period  # the geometry package reads cases
+        rotation = getattr(self.geometry, "lattice_rotation", (1, 0, 0, 0))
+        period = lattice_period(rotation)
         for axis, length in _periodic_lengths(self.geometry).items():
+            count = round(length / d0)
+            if self.geometry.type == "walls" and not math.isclose(count * d0, length,
+                                                                  rel_tol=1e-9):
+                raise ValueError(f"geometry.{axis} = {length:.6g} m is periodic and must be a "
+                                 f"whole number of particles, not {length / d0:.4g} d0 at "
+                                 f"d0 = {d0} m: the lattice meets itself across it")
+            if count % period:
+                fits = [k * period * d0 for k in (max(1, count // period), count // period + 1)]
+                raise ValueError(
+                    f"geometry.{axis} = {length} m is {count} particles at d0 = {d0} m; the "
+                    f"lattice turned by geometry.lattice_rotation = {list(rotation)} repeats "
+                    f"over {period} d0 = {period * d0:.6g} m, so the periodic {axis} must be a "
+                    f"whole multiple of it (e.g. {fits[0]:.6g} or {fits[1]:.6g} m)")
             if length < 2 * cutoff:
                 raise ValueError(
                     f"geometry.{axis} = {length} m is periodic and must be at least twice the "
@@ -385,13 +512,21 @@ def _resolved_lengths(geometry) -> dict[str, float]:
              "dam_break": ("length", "width", "column_length", "column_height"),
              "channel": ("length", "width", "gap"),
              "slope_layer": ("length", "width", "depth"),
-             "flume": ("length", "width", "side_wall_height")}[geometry.type]
-    return {n: getattr(geometry, n) for n in names}
+             "flume": ("length", "width", "side_wall_height"),
+             "walls": ()}[geometry.type]
+    lengths = {n: getattr(geometry, n) for n in names}
+    if geometry.type == "walls":
+        lengths.update({f"upper - lower along {axis}": hi - lo
+                        for axis, lo, hi in zip("xyz", geometry.lower, geometry.upper)})
+    return lengths
 
 
 def _periodic_lengths(geometry) -> dict[str, float]:
     if geometry.type in ("channel", "slope_layer"):
         return {"length": geometry.length, "width": geometry.width}
+    if geometry.type == "walls":
+        return {f"upper - lower along {axis}": hi - lo for axis, lo, hi, p
+                in zip("xyz", geometry.lower, geometry.upper, geometry.periodic) if p}
     return {"width": geometry.width} if getattr(geometry, "periodic_y", False) else {}
 
 
@@ -583,6 +718,10 @@ def estimate_particles(case: Case) -> float:
     def volume(cubic_metres: float) -> float:
         return float(np.rint(cubic_metres / d0 / d0 / d0))
 
+    if g.type == "walls":
+        from .geometry.walls import estimate_particles as walls_estimate
+        return walls_estimate([w.solid() for w in g.walls], g.lower, g.upper, g.fluid_lower,
+                              g.fluid_upper, d0)
     fx, fy, fz = g.fluid_box()
     fluid = across(fx) * across(fy) * across(fz)
     t = WALL_LAYERS * d0

@@ -23,7 +23,7 @@ from .io.checkpoint import (Checkpointer, checkpoint_case, checkpoint_data, chec
                             intact_checkpoint, restore)
 from .io.files import read_json, write_json
 from .io.ownership import accept_any, claim, empty_only
-from .analysis.wall_loads import WallLoads
+from .analysis.wall_loads import WallLoads, surface_pressure
 from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries, WallForces,
                          boundary_reports)
 from .progress import ProgressDisplay
@@ -40,7 +40,11 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
     d0 = case.particles.d0
     interval = o.timeseries_interval or o.interval / 10
     if o.snapshots:
-        sim.add_output("snapshots", Snapshots(out, TimeInterval(o.interval), resumed_at))
+        # the pressure the walls bear, where the step runs on the CPU (docs/walls.md)
+        fields = {"wall_pressure": lambda s: surface_pressure(s.stepper)} \
+            if hasattr(sim.stepper, "pass_observers") else {}
+        sim.add_output("snapshots", Snapshots(out, TimeInterval(o.interval), resumed_at,
+                                              fields))
     sim.add_output("timeseries", TimeSeries(out / "timeseries.csv", TimeInterval(interval),
                                             sim.time, resumed_at))
     if m.gauges:

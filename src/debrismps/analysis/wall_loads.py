@@ -45,6 +45,19 @@ _NONE = np.zeros(0, dtype=np.int64)
 COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
 
 
+def surface_pressure(stepper, rows: np.ndarray | None = None) -> np.ndarray:
+    """The fluid's pressure at the wall's surface over each wall particle of the first layer
+    (``rows``, by default all of them; 0 for every other particle), from the CPU stepper's
+    current pressure and neighbour list: what the loads integrate, and what the snapshots
+    show as ``wall_pressure``."""
+    s = stepper.state
+    if rows is None:
+        rows = np.flatnonzero((s.wall_area > 0.0) & stepper.neighbour_list.active)
+    pressure = np.zeros(s.size)
+    run_pass(SURFACE_PRESSURE, stepper._names(None, surface_pressure=pressure), rows, _NONE)
+    return pressure
+
+
 @njit(cache=True)
 def wall_parts(start, neighbours, wall, rows, walls):
     """(starts, flat): for each wall w < ``walls`` a list in compressed-row form, row i at
@@ -188,8 +201,7 @@ class WallLoads:
     def _add_pressure(self, stepper) -> None:
         s = stepper.state
         rows = self._surface
-        pressure = np.zeros(s.size)
-        run_pass(SURFACE_PRESSURE, stepper._names(None, surface_pressure=pressure), rows, _NONE)
+        pressure = surface_pressure(stepper, rows)
         normal = s.normal[rows]
         force = -(pressure[rows] * s.wall_area[rows])[:, None] * normal
         at = s.position[rows] + 0.5 * stepper.kernel.d0 * normal

@@ -9,19 +9,25 @@ from ..state import ParticleState
 from .channel import CHANNEL_WALLS, build_channel
 from .flume import FLUME_WALLS, build_flume
 from .tank import TANK_WALLS, build_tank
+from .walls import build_walls
 
 
 def build(case: Case) -> tuple[ParticleState, Domain]:
     g = case.geometry
     d0 = case.particles.d0
     if g.type == "channel":
-        return build_channel(g.length, g.width, g.gap, d0, g.wall)
+        return build_channel(g.length, g.width, g.gap, d0, g.wall,
+                             lattice_rotation=g.lattice_rotation)
     if g.type == "flume":
         x_back = -case.inflow.layers * d0
         return build_flume(g.length, g.width, g.side_wall_height, d0, x_back, g.bed, g.side_walls,
                            g.initial_depth, case.inflow.velocity)
+    if g.type == "walls":
+        return build_walls([w.solid() for w in g.walls], [w.wall for w in g.walls], g.lower,
+                           g.upper, g.fluid_lower, g.fluid_upper, g.periodic, d0)
     if g.type == "slope_layer":
-        state, domain = build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False)
+        state, domain = build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False,
+                                      lattice_rotation=g.lattice_rotation)
         state.velocity[state.kind == Kind.FLUID, 0] = g.initial_velocity
         return state, domain
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
@@ -31,9 +37,11 @@ def wall_names(case: Case) -> tuple[str, ...]:
     """The names of the case's walls: ``ParticleState.wall`` of a wall particle indexes them
     (a name may have no particles, as the y walls of a tank periodic in y)."""
     kind = case.geometry.type
+    if kind == "walls":
+        return tuple(w.name for w in case.geometry.walls)
     if kind in ("channel", "slope_layer"):
         return CHANNEL_WALLS
     return FLUME_WALLS if kind == "flume" else TANK_WALLS
 
 
-__all__ = ["build", "wall_names", "build_tank", "build_channel", "build_flume"]
+__all__ = ["build", "wall_names", "build_tank", "build_channel", "build_flume", "build_walls"]

@@ -174,11 +174,15 @@ class PlanViews:
 
 
 class Snapshots:
-    """The particles for ParaView (``SnapshotWriter``)."""
+    """The particles for ParaView (``SnapshotWriter``); with ``fields``, a dict of name to a
+    function of the simulation giving one more value per particle (``wall_pressure``)."""
 
-    def __init__(self, directory: Path, schedule, resume_after: float | None = None):
+    def __init__(self, directory: Path, schedule, resume_after: float | None = None,
+                 fields: dict | None = None):
         self.schedule = schedule
         self.writer = SnapshotWriter(directory, resume_after=resume_after)
+        self.fields = dict(fields or {})
 
     def __call__(self, sim) -> None:
-        self.writer.write(sim.state, sim.time)
+        self.writer.write(sim.state, sim.time,
+                          {name: field(sim) for name, field in self.fields.items()})

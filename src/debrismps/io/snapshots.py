@@ -41,9 +41,11 @@ class SnapshotWriter:
                 else:
                     (self.directory / name).unlink(missing_ok=True)
 
-    def write(self, state: ParticleState, time: float) -> Path:
+    def write(self, state: ParticleState, time: float,
+              extra: dict[str, np.ndarray] | None = None) -> Path:
+        """``extra``: more fields, one value per particle of ``state``."""
         name = f"snapshots/particles_{len(self.entries):05d}.vtu"
-        mesh = snapshot_mesh(state)
+        mesh = snapshot_mesh(state, extra)
         meshio.write(self.directory / name, mesh, file_format="vtu")
         self.entries.append((time, name))
         self._write_index()
@@ -64,7 +66,8 @@ def write_view_script(directory: Path) -> Path:
     return target
 
 
-def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
+def snapshot_mesh(state: ParticleState,
+                  extra: dict[str, np.ndarray] | None = None) -> meshio.Mesh:
     """The particles of the flow; removed ones, parked until the next rebuild, are left out."""
     keep = state.kind != Kind.REMOVED
     n = int(np.count_nonzero(keep))
@@ -78,6 +81,7 @@ def snapshot_mesh(state: ParticleState) -> meshio.Mesh:
         "kind": state.kind[keep].astype(np.int32),
         "id": state.id[keep],
         "wall": state.wall[keep],  # the named wall of a wall particle (summary.json), else -1
+        **{name: values[keep] for name, values in (extra or {}).items()},
     }
     return meshio.Mesh(state.position[keep], cells, point_data=point_data)
 

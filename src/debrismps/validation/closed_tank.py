@@ -1,19 +1,25 @@
-"""Closed tank: still water, every wall judged (docs/walls.md).
+"""Still water in a closed container of plane walls, every wall judged (docs/walls.md).
 
-A tank closed on all four sides, water H deep at rest. After the start-up (from
-``AVERAGE_FROM``), averaged over time:
+``closed_tank``: a box closed on all four sides; ``closed_tank_inclined``: its end wall leans
+out at 30 degrees from the vertical and crosses the lattice. Both are ``walls`` geometries whose
+walls are planes, so every reference below is computed from the planes alone. Water at rest
+with its surface at z = H (H such that the container holds the fluid's volume N d0^3 below
+it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
-* the pressure in the columns of fluid particles next to each vertical wall (the first
-  column, within d0 of its surface) and in the four corner columns, per layer d0 thick, against
-  rho g (H - z), every layer from the bed up to 2 re below the surface (where a particle's
-  neighbourhood is cut by the surface);
-* the force on the bed against the water's weight (``analysis.wall_loads``);
-* the normal force on each vertical wall against 1/2 rho g H^2 B (B its width) and its centre
-  of pressure against H/3 above the bed.
+* the pressure of the fluid particles next to each wall but the bed (within d0 of its plane)
+  and in the corners (next to two of them), per layer d0 thick, against rho g (H - z), every
+  layer from the bed up to 2 re below the surface (where a particle's neighbourhood is cut by
+  the surface);
+* each wall's load normal to it (``analysis.wall_loads``) against the integral of
+  rho g (H - z) over its wetted face, and the height of its centre of pressure against that
+  integral's (the water is the polytope the planes and z = H bound: its volume, faces and
+  their integrals are exact). On the box tank these are 1/2 rho g H^2 B at H/3 on
+  each vertical wall and the water's weight on the bed; on the inclined wall
+  1/2 rho g H^2 B / cos(30 deg) at H/3.
 
-H is the nominal depth N d0^3 / (L W). The metric is the largest relative error of all of
-them, to stay within 5 %, and the bed force's within 2 % (``BED_TOLERANCE``): the weight is
-the one load whose value does not depend on how the pressure varies near a wall.
+The metric is the largest relative error of all of them, to stay within 5 %, and a horizontal
+wall's load within 2 % (``BED_TOLERANCE``, scaled to 5 %): under a horizontal wall's uniform
+pressure the load does not depend on how the pressure varies near the walls.
 """
 
 from __future__ import annotations
@@ -25,6 +31,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from scipy.optimize import brentq  # noqa: E402
+from scipy.spatial import ConvexHull, HalfspaceIntersection  # noqa: E402
 
 from ..analysis.wall_loads import WallLoads  # noqa: E402
 from ..kinds import Kind  # noqa: E402
@@ -35,40 +43,80 @@ from .common import (CaseResult, binned_mean, example_case, figure_path, run_ove
 TOLERANCE = 0.05
 BED_TOLERANCE = 0.02
 AVERAGE_FROM = 0.4  # s: the start-up sloshing has been damped
-# The vertical walls: (name, axis of the normal, which side, the axis along the wall).
-VERTICAL = (("wall_x_min", 0, 0, 1), ("wall_x_max", 0, 1, 1), ("wall_y_min", 1, 0, 0),
-            ("wall_y_max", 1, 1, 0))
 
 
-def column_sets(position: np.ndarray, size: np.ndarray, d0: float) -> dict[str, np.ndarray]:
-    """Which fluid particles lie in the first column next to each vertical wall, and in the
-    corner columns (next to two walls)."""
-    near = {}
-    for name, axis, side, _ in VERTICAL:
-        distance = position[:, axis] if side == 0 else size[axis] - position[:, axis]
-        near[name] = distance < d0
-    sets = {name: near[name] for name, *_ in VERTICAL}
-    sets["corners"] = ((near["wall_x_min"] | near["wall_x_max"])
-                       & (near["wall_y_min"] | near["wall_y_max"]))
-    return sets
+def _planes(case) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(name, point, unit normal into the fluid) of each wall."""
+    return [(w.name, np.asarray(w.point, dtype=float),
+             np.asarray(w.normal, dtype=float) / np.linalg.norm(w.normal))
+            for w in case.geometry.walls]
+
+
+def _water(planes, level: float, inside: np.ndarray) -> np.ndarray:
+    """The corners of the water below z = level: the polytope inside every plane (``inside``
+    a point within it)."""
+    rows = [np.append(-normal, normal @ point) for _, point, normal in planes]
+    rows.append(np.array([0.0, 0.0, 1.0, -level]))
+    return HalfspaceIntersection(np.array(rows), inside).intersections
+
+
+def surface_level(planes, volume: float, inside: np.ndarray) -> float:
+    """The height H of the free surface under which the container holds ``volume``."""
+    return float(brentq(lambda h: ConvexHull(_water(planes, h, inside)).volume - volume,
+                        inside[2] + 1e-9, 1e3))
+
+
+def face_loads(planes, level: float, rho_g: float,
+               inside: np.ndarray) -> list[tuple[float, float]]:
+    """(normal force, height of its centre) of rho g (H - z) over each plane's wetted face: the
+    water's face on that plane, fanned into triangles, each integrated exactly (the rule of
+    the edges' midpoints holds for the quadratic z (H - z))."""
+    corners = _water(planes, level, inside)
+    loads = []
+    for _, point, normal in planes:
+        on = corners[np.abs((corners - point) @ normal) < 1e-9]
+        a = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(normal, a)
+        ring = on[ConvexHull(np.stack([on @ a, on @ b], axis=1)).vertices]
+        force = moment = 0.0
+        for p, q in zip(ring[1:-1], ring[2:]):
+            area = 0.5 * np.linalg.norm(np.cross(p - ring[0], q - ring[0]))
+            mids = np.array([(ring[0] + p) / 2, (p + q) / 2, (q + ring[0]) / 2])[:, 2]
+            force += area * np.mean(rho_g * (level - mids))
+            moment += area * np.mean(rho_g * mids * (level - mids))
+        loads.append((force, moment / force))
+    return loads
+
+
+def centre_height(force: np.ndarray, moment: np.ndarray, point: np.ndarray,
+                  normal: np.ndarray) -> float:
+    """The height of the point of the plane where ``force`` acts with ``moment`` about the
+    origin: c = F x M / |F|^2 + lambda F, on the plane."""
+    on_line = np.cross(force, moment) / (force @ force)
+    along = (point - on_line) @ normal / (force @ normal)
+    return float((on_line + along * force)[2])
 
 
 def run(out: Path, progress: bool = True, d0: float | None = None,
-        end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
-    """The case as the example has it, or with other ``[numerics]`` (a wall model's switches)."""
+        end_time: float | None = None, numerics: dict | None = None,
+        name: str = "closed_tank") -> CaseResult:
+    """The example ``name`` as it is, or with other ``[numerics]`` (a wall model's
+    switches)."""
     overrides = run_overrides(d0, end_time)
     if numerics:
         overrides["numerics"] = dict(numerics)
-    case = example_case("closed_tank", overrides)
-    g = case.geometry
+    case = example_case(name, overrides)
     d0 = case.particles.d0
-    rho = case.fluid.density
-    gravity = case.gravity.magnitude
+    rho_g = case.fluid.density * case.gravity.magnitude
+    planes = _planes(case)
     sim = simulation_for(case, progress)
     loads = WallLoads.attached_to(sim.stepper, case.output.wall_force_every)
-    size = np.array([round(g.length / d0) * d0, round(g.width / d0) * d0])
-    fluid_count = sim.state.count(Kind.FLUID)
-    depth = fluid_count * d0**3 / (size[0] * size[1])
+    fluid = sim.state.kind == Kind.FLUID
+    inside = sim.state.position[fluid].mean(axis=0)
+    depth = surface_level(planes, fluid.sum() * d0**3, inside)
+    expected = face_loads(planes, depth, rho_g, inside)
+    sides = [k for k, (_, _, normal) in enumerate(planes) if abs(normal[2]) < 1.0 - 1e-9]
     edges = np.arange(0.0, depth + d0, d0)
     start = min(AVERAGE_FROM, 0.5 * case.time.end_time)
     sums = {}
@@ -81,67 +129,66 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
         st = s.state
         fluid = st.kind == Kind.FLUID
         position = st.position[fluid]
-        for name, inside in column_sets(position, size, d0).items():
-            layer = binned_mean(st.pressure[fluid][inside], position[inside, 2], edges)
-            sums[name] = sums.get(name, 0.0) + np.nan_to_num(layer)
+        near = {k: (position - planes[k][1]) @ planes[k][2] < d0 for k in sides}
+        columns = {planes[k][0]: near[k] for k in sides}
+        columns["corners"] = np.count_nonzero(np.stack(list(near.values())), axis=0) >= 2
+        for column, members in columns.items():
+            layer = binned_mean(st.pressure[fluid][members], position[members, 2], edges)
+            sums[column] = sums.get(column, 0.0) + np.nan_to_num(layer)
         samples[0] += 1
 
     sim.add_callback("accumulate", accumulate, IterationInterval(case.output.wall_force_every))
     outcome = sim.run()
     sampled, mean = loads.take()
-    names = list(loads.names)
 
     centres = 0.5 * (edges[1:] + edges[:-1])
-    exact = rho * gravity * (depth - centres)
+    exact = rho_g * (depth - centres)
     judged = centres < depth - 2 * case.particles.re * d0
-    columns = {name: total / max(samples[0], 1) for name, total in sums.items()}
-    column_error = {name: float(np.max(np.abs(p[judged] - exact[judged]) / exact[judged]))
-                    for name, p in columns.items()}
-    weight = fluid_count * rho * d0**3 * gravity
-    bed = mean[names.index("bed")]
-    bed_error = abs(-bed[2] - weight) / weight
+    columns = {column: total / max(samples[0], 1) for column, total in sums.items()}
+    column_error = {column: float(np.max(np.abs(p[judged] - exact[judged]) / exact[judged]))
+                    for column, p in columns.items()}
     walls = {}
-    for name, axis, side, _ in VERTICAL:
-        f = mean[names.index(name)]
-        breadth = size[1 - axis]
-        expected = 0.5 * rho * gravity * depth**2 * breadth
-        normal_force = f[axis] * (1.0 if side == 1 else -1.0)  # pushed outwards
-        # M = r x F about the origin: the lever of the normal force is z, the height above the
-        # bed; M_y = z F_x - x F_z and M_x = y F_z - z F_y.
-        if axis == 0:
-            height = (f[4] + size[0] * side * f[2]) / f[0]
+    errors = list(column_error.values())
+    for k, (wall, point, normal) in enumerate(planes):
+        f = mean[loads.names.index(wall)]
+        force, centre = expected[k]
+        normal_force = float(-f[:3] @ normal)  # the water pushes the wall outwards
+        walls[wall] = {"force_N": normal_force, "expected_N": force,
+                       "force_error": abs(normal_force - force) / force}
+        if k in sides:
+            height = centre_height(f[:3], f[3:], point, normal)
+            walls[wall].update(centre_m=height, expected_centre_m=centre,
+                               centre_error=abs(height - centre) / centre)
+            errors += [walls[wall]["force_error"], walls[wall]["centre_error"]]
         else:
-            height = -(f[3] - size[1] * side * f[2]) / f[1]
-        walls[name] = {"force_N": float(normal_force), "expected_N": float(expected),
-                       "force_error": float(abs(normal_force - expected) / expected),
-                       "centre_m": float(height), "expected_centre_m": depth / 3,
-                       "centre_error": float(abs(height - depth / 3) / (depth / 3))}
-    errors = [bed_error / BED_TOLERANCE * TOLERANCE, *column_error.values(),
-              *(w["force_error"] for w in walls.values()),
-              *(w["centre_error"] for w in walls.values())]
+            errors.append(walls[wall]["force_error"] / BED_TOLERANCE * TOLERANCE)
     value = float(max(errors)) if outcome.status == "completed" else float("nan")
 
-    png = figure_path(out, "closed_tank")
+    png = figure_path(out, name)
     fig, ax = plt.subplots(figsize=(4.8, 4.5), constrained_layout=True)
     ax.plot(exact, centres, "k-", label=r"$\rho g (H - z)$")
-    for name, p in columns.items():
-        ax.plot(p, centres, "o-" if name == "corners" else ".-", ms=4, label=name)
+    for column, p in columns.items():
+        ax.plot(p, centres, "o-" if column == "corners" else ".-", ms=4, label=column)
     ax.axhline(depth - 2 * case.particles.re * d0, color="0.6", lw=0.8, ls=":")
     ax.set_xlabel("pressure [Pa]")
     ax.set_ylabel("z [m]")
-    ax.set_title(f"closed tank, d0 = {d0} m: columns next to the walls")
+    ax.set_title(f"{name}, d0 = {d0} m: columns next to the walls")
     ax.legend(fontsize=7)
     fig.savefig(png, dpi=120)
     plt.close(fig)
-    return CaseResult("closed_tank", "largest relative error of the wall loads and the "
-                      "pressure next to the walls (the bed force's scaled by 5 %/2 %)", value,
+    return CaseResult(name, "largest relative error of the wall loads and the pressure next to "
+                      "the walls (a horizontal wall's load scaled by 5 %/2 %)", value,
                       TOLERANCE, details={
                           "depth_m": depth, "d0": d0, "status": outcome.status,
                           "load_samples": sampled, "pressure_samples": samples[0],
-                          "weight_N": weight, "bed_force_N": float(-bed[2]),
-                          "bed_error": float(bed_error), "walls": walls,
-                          "column_errors": column_error,
+                          "walls": walls, "column_errors": column_error,
                           "column_layer_errors": {
                               n: (np.abs(p - exact) / exact)[judged].tolist()
                               for n, p in columns.items()}},
                       figure=png.name)
+
+
+def run_inclined(out: Path, progress: bool = True, d0: float | None = None,
+                 end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
+    """``closed_tank_inclined``: the end wall at x = 0.2 m leaning out at 30 degrees."""
+    return run(out, progress, d0, end_time, numerics, name="closed_tank_inclined")

@@ -6,21 +6,25 @@ from pathlib import Path
 
 from ..io.files import write_json
 from ..io.ownership import claim
-from . import (bed_friction, closed_tank, dam_break, hydrostatic, operators, poiseuille,
-               sliding_layer, uniform_flow, viscoplastic)
+from . import (bed_friction, closed_tank, dam_break, hydrostatic, lake_at_rest, operators,
+               poiseuille, sliding_layer, uniform_flow, viscoplastic)
 from ..case import CaseError
 
 CASES = {
     "operators": operators.run,
     "hydrostatic": hydrostatic.run,
     "closed_tank": closed_tank.run,
+    "closed_tank_inclined": closed_tank.run_inclined,
+    "lake_in_a_bowl": lake_at_rest.run,
     "poiseuille": poiseuille.run,
     "dam_break": dam_break.run,
     "uniform_tsubaki": uniform_flow.run_tsubaki,
+    "uniform_tsubaki_oblique": uniform_flow.run_tsubaki_oblique,
     "uniform_takahashi": uniform_flow.run_takahashi,
     "uniform_egashira": uniform_flow.run_egashira,
     "film_newtonian": uniform_flow.run_newtonian,
     "sliding_layer": sliding_layer.run,
+    "sliding_layer_oblique": sliding_layer.run_oblique,
     "bingham": viscoplastic.run_bingham,
     "bingham_at_rest": viscoplastic.run_at_rest,
     "herschel_bulkley_thickening": viscoplastic.run_thickening,

@@ -100,6 +100,10 @@ DILATANT = {
     "uniform_takahashi": {"rheology": {"law": "takahashi", "d_m": 0.01}},
     "uniform_egashira": {"rheology": {"law": "egashira", "d_m": 0.03},
                          "gravity": {"slope_deg": 25.0}},
+    # the Tsubaki layer on a bed that crosses the lattice, as in sliding_layer_oblique.toml
+    # (the turned lattice repeats over 35 mm: the box is 70 by 35 mm)
+    "uniform_tsubaki_oblique": {"geometry": {"lattice_rotation": [2, 1, 1, 1], "length": 0.07,
+                                             "width": 0.035}},
 }
 DILATANT_TOLERANCE = 0.10
 
@@ -153,6 +157,11 @@ def _judged(name, out, case, outcome, z, u, depth, exact, curve, tolerance, deta
 
 def run_tsubaki(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult:
     return run_dilatant("uniform_tsubaki", out, progress, d0)
+
+
+def run_tsubaki_oblique(out: Path, progress: bool = True,
+                        d0: float | None = None) -> CaseResult:
+    return run_dilatant("uniform_tsubaki_oblique", out, progress, d0)
 
 
 def run_takahashi(out: Path, progress: bool = True, d0: float | None = None) -> CaseResult:
