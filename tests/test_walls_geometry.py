@@ -10,7 +10,10 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+import tomli_w
+
 from debrismps.case import CaseError, estimate_particles, load_case, parse_case
+from debrismps.cli import main
 from debrismps.geometry import build, build_tank, wall_names
 from debrismps.geometry.shapes import HalfSpace, Paraboloid
 from debrismps.geometry.tank import TANK_WALLS
@@ -77,18 +80,49 @@ def test_paraboloid_distance_is_the_exact_distance_to_first_order():
     assert np.max(np.linalg.norm(n - exact_normal, axis=1)) < 0.03 / 0.5 * 1.1
 
 
-def test_the_estimate_on_a_coarser_lattice_is_within_ten_percent():
-    case = load_case(EXAMPLES / "closed_tank_inclined.toml")
+@pytest.mark.parametrize("name", ["closed_tank", "closed_tank_inclined", "lake_in_a_bowl"])
+def test_the_estimate_on_a_coarser_lattice_is_within_ten_percent(name):
+    case = load_case(EXAMPLES / f"{name}.toml")
     g = case.geometry
-    args = ([w.solid() for w in g.walls], g.lower, g.upper, g.fluid_lower, g.fluid_upper,
-            case.particles.d0)
+    d0 = case.particles.d0
+    args = ([w.solid() for w in g.walls], g.lower, g.upper, g.periodic, g.fluid_lower,
+            g.fluid_upper, d0)
     built = build(case)[0].size
     assert walls_estimate(*args) == built == estimate_particles(case)
-    assert walls_estimate(*args, most_points=2e3) == pytest.approx(built, rel=0.1)
+    # k = 2, 3, 4 times coarser, up to past the walls' three layers; these 10 000 - 34 000
+    # particle cases leave some ten coarse points across a wall at k = 4
+    box = math.prod((hi - lo) / d0 for lo, hi in zip(g.lower, g.upper))
+    for k in (2, 3, 4):
+        estimate = walls_estimate(*args, most_points=box / k**3 * 1.0001)
+        assert estimate == pytest.approx(built, rel=0.1), k
 
 
-def _raw(**geometry) -> dict:
-    raw = tomllib.loads((EXAMPLES / "closed_tank_inclined.toml").read_text())
+def test_a_thin_layer_on_a_wide_bed_is_estimated_not_missed():
+    # 2 m x 2 m, 20 mm of fluid at d0 = 5 mm: 640 000 fluid and 480 000 wall particles
+    d0 = 0.005
+    shapes = [HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
+    args = (shapes, (0.0, 0.0, -0.02), (2.0, 2.0, 0.04), (False, False, False),
+            (0.0, 0.0, 0.0), (2.0, 2.0, 0.02), d0)
+    exact = 400 * 400 * 4 + 400 * 400 * 3
+    assert walls_estimate(*args, most_points=1e4) == pytest.approx(exact, rel=0.1)
+
+
+def test_a_periodic_box_meets_itself_across_the_seam():
+    # faces off the lattice by float noise (0.035 + 0.2 is not 0.235 in binary)
+    d0 = 0.01
+    shapes = [HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))]
+    for lower_x in (0.035, 0.0351, 0.03):
+        lower, upper = (lower_x, 0.0, -0.04), (lower_x + 0.2, 0.1, 0.05)
+        state, domain = build_walls(shapes, ["noslip"], lower, upper, lower, upper,
+                                    (True, False, False), d0)
+        x = np.unique(np.round(state.position[:, 0], 9))
+        assert len(x) == 20  # round(0.2 / d0) columns, none dropped, none doubled
+        gap = (x[0] - lower_x) + (lower_x + 0.2 - x[-1])
+        assert gap == pytest.approx(d0)
+
+
+def _raw(example: str = "closed_tank_inclined", **geometry) -> dict:
+    raw = tomllib.loads((EXAMPLES / f"{example}.toml").read_text())
     raw["geometry"].update(geometry)
     return raw
 
@@ -98,16 +132,46 @@ def _raw(**geometry) -> dict:
     ({"upper": [0.36, 0.16, -0.1]}, "upper = [0.36, 0.16, -0.1] is not above lower"),
     ({"fluid_upper": [0.0, 0.12, 0.15]}, "fluid_upper = [0.0, 0.12, 0.15] is not above"),
     ({"fluid_upper": [0.29, 0.12, 0.3]}, "reaches outside the computational box"),
-    ({"periodic": [False, True, False], "upper": [0.36, 0.0, 0.2], "fluid_lower": [0, -0.03, 0],
-      "fluid_upper": [0.29, -0.01, 0.15]},
-     "upper - lower along y = 0.04 m is periodic and must be at least twice"),
-    ({"periodic": [True, False, False], "upper": [0.355, 0.16, 0.2]},
+    ({"example": "v_channel_tsubaki", "upper": [0.02, 0.13, 0.1],
+      "fluid_upper": [0.02, 0.1, 0.04]},
+     "upper - lower along x = 0.02 m is periodic and must be at least twice"),
+    ({"example": "v_channel_tsubaki", "upper": [0.1002, 0.13, 0.1]},
      "must be a whole number of particles"),
 ])
 def test_bad_walls_geometry_is_refused_with_the_key(change, words):
     with pytest.raises(CaseError) as error:
         parse_case(_raw(**change))
     assert words in str(error.value), str(error.value)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"periodic": [True, False, False]}, "changes along the periodic axis x"),
+])
+def test_a_wall_that_changes_along_a_periodic_axis_is_refused(change, words):
+    with pytest.raises(CaseError, match=words):
+        parse_case(_raw(**change))
+
+
+def test_a_bowl_tighter_than_two_particles_is_refused():
+    raw = tomllib.loads((EXAMPLES / "lake_in_a_bowl.toml").read_text())
+    raw["geometry"]["walls"][0]["radius"] = 0.006
+    with pytest.raises(CaseError, match=r"walls\[0\].radius = 0.006 m is less than two"):
+        parse_case(raw)
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"fluid_lower": [0.0, 0.0, -0.03], "fluid_upper": [0.29, 0.12, -0.005]}, "no fluid particle"),
+    ({"walls": [{"name": "far", "shape": "plane", "point": [0.0, 0.0, -5.0],
+                 "normal": [0.0, 0.0, 1.0]},
+                {"name": "bed", "shape": "plane", "point": [0.0, 0.0, 0.0],
+                 "normal": [0.0, 0.0, 1.0]}]}, "wall 'far' has no particle"),
+])
+def test_a_case_that_builds_no_fluid_or_an_empty_wall_exits_2(change, words, tmp_path, capsys):
+    case = tmp_path / "case.toml"
+    case.write_text(tomli_w.dumps(_raw(**change)))
+    assert main(["run", str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err, err
 
 
 def test_a_wall_without_direction_or_a_name_twice_is_refused():

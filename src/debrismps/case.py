@@ -220,6 +220,13 @@ class WallsGeometry(Section):
                              f"[{list(self.lower)}, {list(self.upper)}]: no particle lives there")
         if not self.walls:
             raise ValueError("walls = []: give at least one [[geometry.walls]]")
+        along = [axis for axis, p in zip("xyz", self.periodic) if p]
+        for w in self.walls:
+            if along and (w.shape != "plane" or any(
+                    w.normal["xyz".index(a)] != 0.0 for a in along)):
+                raise ValueError(f"wall {w.name!r} changes along the periodic axis "
+                                 f"{', '.join(along)}: a periodic box needs walls that do not "
+                                 f"(planes whose normal has no {', '.join(along)} part)")
         names = [w.name for w in self.walls]
         doubled = sorted({n for n in names if names.count(n) > 1})
         if doubled:
@@ -227,8 +234,6 @@ class WallsGeometry(Section):
                              f"its own name (forces.csv reports each)")
         return self
 
-    def fluid_box(self) -> tuple[float, float, float]:
-        return tuple(b - a for a, b in zip(self.fluid_lower, self.fluid_upper))
 
 
 Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry,
@@ -518,6 +523,8 @@ def _resolved_lengths(geometry) -> dict[str, float]:
     if geometry.type == "walls":
         lengths.update({f"upper - lower along {axis}": hi - lo
                         for axis, lo, hi in zip("xyz", geometry.lower, geometry.upper)})
+        lengths.update({f"walls[{k}].radius": w.radius  # a bowl's curvature resolved
+                        for k, w in enumerate(geometry.walls) if w.shape == "paraboloid"})
     return lengths
 
 
@@ -720,8 +727,8 @@ def estimate_particles(case: Case) -> float:
 
     if g.type == "walls":
         from .geometry.walls import estimate_particles as walls_estimate
-        return walls_estimate([w.solid() for w in g.walls], g.lower, g.upper, g.fluid_lower,
-                              g.fluid_upper, d0)
+        return walls_estimate([w.solid() for w in g.walls], g.lower, g.upper, g.periodic,
+                              g.fluid_lower, g.fluid_upper, d0)
     fx, fy, fz = g.fluid_box()
     fluid = across(fx) * across(fy) * across(fz)
     t = WALL_LAYERS * d0

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from ..case import Case
+import numpy as np
+
+from ..case import Case, CaseError
 from ..domain import Domain
 from ..kinds import Kind
 from ..state import ParticleState
@@ -23,14 +25,33 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
         return build_flume(g.length, g.width, g.side_wall_height, d0, x_back, g.bed, g.side_walls,
                            g.initial_depth, case.inflow.velocity)
     if g.type == "walls":
-        return build_walls([w.solid() for w in g.walls], [w.wall for w in g.walls], g.lower,
-                           g.upper, g.fluid_lower, g.fluid_upper, g.periodic, d0)
+        state, domain = build_walls([w.solid() for w in g.walls], [w.wall for w in g.walls],
+                                    g.lower, g.upper, g.fluid_lower, g.fluid_upper, g.periodic,
+                                    d0)
+        _check_walls_built(case, state)
+        return state, domain
     if g.type == "slope_layer":
         state, domain = build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False,
                                       lattice_rotation=g.lattice_rotation)
         state.velocity[state.kind == Kind.FLUID, 0] = g.initial_velocity
         return state, domain
     return build_tank(g.length, g.width, g.height, g.fluid_box(), d0, g.periodic_y, g.wall)
+
+
+def _check_walls_built(case: Case, state: ParticleState) -> None:
+    """A walls geometry with no fluid, or with a wall that has no particle in the box, is a
+    mistake in the case file, not a run."""
+    g = case.geometry
+    if not np.any(state.kind == Kind.FLUID):
+        raise CaseError(f"geometry: no fluid particle: the fluid's box [{list(g.fluid_lower)}, "
+                        f"{list(g.fluid_upper)}] lies inside the walls, or is less than a "
+                        f"particle across, at d0 = {case.particles.d0} m")
+    built = np.bincount(state.wall[state.wall >= 0], minlength=len(g.walls))
+    for wall, count in zip(g.walls, built):
+        if count == 0:
+            raise CaseError(f"geometry: wall {wall.name!r} has no particle in the computational "
+                            f"box [{list(g.lower)}, {list(g.upper)}]: its surface lies outside "
+                            f"the box, or behind another wall")
 
 
 def wall_names(case: Case) -> tuple[str, ...]:

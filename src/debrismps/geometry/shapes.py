@@ -6,9 +6,8 @@ normal of the surface there, pointing out of the solid into the fluid. ``geometr
 builds the wall particles from nothing else, so a terrain's height field or a structure's mesh
 becomes a wall by giving the same two things.
 
-The distances are exact where they select particles: inside a solid and in front of a plane.
-A paraboloid's is its vertical gap times the cosine of the surface's slope, exact to first
-order in d0 over the radius of curvature.
+A half-space's distance is exact. A paraboloid's is its vertical gap times the cosine of the
+surface's slope, exact to first order in the distance over the radius of curvature.
 """
 
 from __future__ import annotations
@@ -20,6 +19,7 @@ import numpy as np
 
 def _unit(vector) -> np.ndarray:
     v = np.asarray(vector, dtype=np.float64)
+    v = v / np.abs(v).max()  # first: neither a tiny nor a huge vector's norm under- or overflows
     return v / np.linalg.norm(v)
 
 
@@ -51,6 +51,6 @@ class Paraboloid:
         slope_x = x[:, 0] / self.radius
         slope_y = x[:, 1] / self.radius
         height = (x[:, 0] ** 2 + x[:, 1] ** 2) / (2.0 * self.radius)
-        stretch = np.sqrt(1.0 + slope_x**2 + slope_y**2)
+        stretch = np.hypot(1.0, np.hypot(slope_x, slope_y))
         normal = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], axis=1) / stretch[:, None]
         return (x[:, 2] - height) / stretch, normal

@@ -15,6 +15,7 @@ from ..state import ParticleState
 from .lattice import cell_centres, lattice_counts
 
 WALL_LAYERS = 3
+TIE = 1e-9  # in d0: depths closer than this are a tie
 # The tank's named walls (``ParticleState.wall`` indexes them); the faces x-, x+, y-, y+, z-
 # of ``wall_faces`` are walls 1, 2, 3, 4, 0.
 TANK_WALLS = ("bed", "wall_x_min", "wall_x_max", "wall_y_min", "wall_y_max")
@@ -27,7 +28,8 @@ def wall_faces(position: np.ndarray, inner_upper: np.ndarray, walled: tuple[bool
     particle lies behind.
 
     ``walled`` says which of the six faces (x-, x+, y-, y+, z-, z+) carry a wall. A particle in
-    a corner takes the face it lies deepest behind. A particle of the first layer, d0/2 behind
+    a corner takes the face it lies deepest behind, the first of them where it lies as deep
+    behind two. A particle of the first layer, d0/2 behind
     its face and behind no other, stands for d0^2 of the face; an edge's, whose surface point
     lies behind the other face, and the deeper layers' for none.
     """
@@ -35,7 +37,8 @@ def wall_faces(position: np.ndarray, inner_upper: np.ndarray, walled: tuple[bool
                       -position[:, 1], position[:, 1] - inner_upper[1],
                       -position[:, 2], position[:, 2] - inner_upper[2]], axis=1)
     depth[:, ~np.asarray(walled)] = -np.inf
-    face = np.argmax(depth, axis=1)
+    # as deep behind two faces, to within float noise, is a tie, which the first face takes
+    face = np.argmax(depth >= depth.max(axis=1, keepdims=True) - TIE * d0, axis=1)
     normals = np.zeros_like(position)
     axis = face // 2
     sign = np.where(face % 2 == 0, 1.0, -1.0)

@@ -3,9 +3,9 @@ uses: a bed, a side wall or an end wall at any angle, a bowl.
 
 The particles sit on the lattice (i + 1/2) d0 inside the computational box. With d the signed
 distance to the nearest wall (the least of the walls' distances):
-* a wall particle is a lattice point within three d0 behind the surface, -3 d0 < d <= 0: it
-  belongs to the nearest wall and takes that wall's normal (a point as far behind two walls
-  belongs to the one listed first);
+* a wall particle is a lattice point with -3 d0 < d <= 0, d the least of the walls' signed
+  distances: it belongs to the wall it lies deepest behind and takes that wall's normal (a
+  point as deep behind two walls, to within 1e-9 d0, belongs to the one listed first);
 * a fluid particle is a lattice point in the fluid's box with d > 0, so no fluid particle comes
   nearer than d0 to a wall particle;
 * a wall particle of the first layer, -d0 < d <= 0, behind one wall only, stands for d0^2 of
@@ -26,53 +26,81 @@ import numpy as np
 from ..domain import Domain
 from ..kinds import Kind
 from ..state import ParticleState
-from .lattice import cell_centres
-from .tank import WALL_LAYERS
+from .tank import TIE, WALL_LAYERS
 
 WALL_KINDS = {"slip": Kind.WALL_SLIP, "noslip": Kind.WALL_NOSLIP}
+SLAB_POINTS = 1_000_000  # lattice points evaluated at a time
 
 
-def _index_range(lower: float, upper: float, d0: float) -> range:
-    """The i with (i + 1/2) d0 in [lower, upper)."""
-    return range(math.ceil(lower / d0 - 0.5), math.ceil(upper / d0 - 0.5))
+def _index_range(lower: float, upper: float, d0: float, periodic: bool) -> range:
+    """The i with (i + 1/2) d0 in [lower, upper), decided to within ``TIE`` d0 so that float
+    noise in the box's faces neither drops nor doubles a point; along a periodic axis exactly
+    round((upper - lower) / d0) of them, so that the lattice meets itself across the seam."""
+    first = math.ceil(lower / d0 - 0.5 - TIE)
+    if periodic:
+        return range(first, first + round((upper - lower) / d0))
+    return range(first, math.ceil(upper / d0 - 0.5 - TIE))
 
 
-def _slabs(shapes: Sequence, lower, upper, d0: float) -> Iterator[tuple]:
-    """For each slab of lattice points one d0 thick in x: (points, signed distance to the
-    nearest shape, which shape, the normal there, how many shapes the point lies behind)."""
-    ranges = [_index_range(lo, hi, d0) for lo, hi in zip(lower, upper)]
-    for i in ranges[0]:
-        points = cell_centres((range(i, i + 1), ranges[1], ranges[2]), d0)
+def _slabs(shapes: Sequence, lower, upper, periodic, spacing) -> Iterator[tuple]:
+    """For slabs of lattice points across x, the lattice (i + 1/2) h with h = ``spacing`` (d0,
+    or coarser axes for an estimate): (points, the signed distance d to the walls (the least of
+    the walls' distances: the one a point lies deepest behind, or the nearest in front), which
+    wall, its normal there, how many walls the point lies behind)."""
+    h = np.broadcast_to(np.asarray(spacing, dtype=np.float64), (3,))
+    ranges = [_index_range(lo, hi, hk, p) for lo, hi, hk, p in zip(lower, upper, h, periodic)]
+    across = max(1, len(ranges[1]) * len(ranges[2]))
+    step = max(1, SLAB_POINTS // across)
+    for i in range(ranges[0].start, ranges[0].stop, step):
+        axes = [(np.arange(i, min(i + step, ranges[0].stop)) + 0.5) * h[0],
+                (np.asarray(ranges[1]) + 0.5) * h[1], (np.asarray(ranges[2]) + 0.5) * h[2]]
+        points = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
         found = [shape.distance(points) for shape in shapes]
         distances = np.stack([d for d, _ in found])
-        nearest = np.argmin(distances, axis=0)
+        least = distances.min(axis=0)
+        nearest = np.argmax(distances <= least + TIE * h.min(), axis=0)  # the first of a tie
         columns = np.arange(len(points))
         normals = np.stack([n for _, n in found])[nearest, columns]
         behind = np.count_nonzero(distances <= 0.0, axis=0)
-        yield points, distances[nearest, columns], nearest, normals, behind
+        yield points, least, nearest, normals, behind
 
 
 def _selected(distance: np.ndarray, points: np.ndarray, d0: float, fluid_lower,
-              fluid_upper) -> tuple[np.ndarray, np.ndarray]:
-    wall = (distance <= 0.0) & (distance > -WALL_LAYERS * d0)
+              fluid_upper, thickness: float = WALL_LAYERS) -> tuple[np.ndarray, np.ndarray]:
+    wall = (distance <= 0.0) & (distance > -thickness * d0)
     fluid = (distance > 0.0) & np.all((points >= fluid_lower) & (points < fluid_upper), axis=1)
     return wall, fluid
 
 
-def estimate_particles(shapes: Sequence, lower, upper, fluid_lower, fluid_upper,
+def estimate_particles(shapes: Sequence, lower, upper, periodic, fluid_lower, fluid_upper,
                        d0: float, most_points: float = 2e6) -> float:
     """How many particles ``build_walls`` makes, without keeping them: counted on the lattice
-    itself (exactly) or, where it has more than ``most_points`` points in the box, on a lattice
-    k times coarser (the same selection, k^3 times the count)."""
-    points_in_box = math.prod((hi - lo) / d0 for lo, hi in zip(lower, upper))
-    if not math.isfinite(points_in_box):
+    itself (exactly) where a box holds at most ``most_points`` points, else on a coarser one:
+    the fluid on a lattice k times coarser across (x and y), k^2 times its points in the fluid's
+    box, so that a thin layer is still counted; the walls on one k times coarser along every
+    axis, the points of a shell T = k ceil(3 / k) d0 thick behind their surfaces, k^3 3 d0 / T
+    times, so that a wall thinner than the coarse spacing is still counted."""
+    def count(box_lower, box_upper, which: int, spacing, thickness: float) -> int:
+        total = 0
+        for points, distance, *_ in _slabs(shapes, box_lower, box_upper, periodic, spacing):
+            selected = _selected(distance, points, d0, fluid_lower, fluid_upper, thickness)
+            total += int(np.count_nonzero(selected[which]))
+        return total
+
+    def points_in(box_lower, box_upper) -> float:
+        return math.prod(max(hi - lo, 0.0) / d0 for lo, hi in zip(box_lower, box_upper))
+
+    boxes = points_in(lower, upper)
+    if not math.isfinite(boxes):
         return math.inf
-    k = max(1, math.ceil((points_in_box / most_points) ** (1 / 3)))
-    total = 0
-    for points, distance, *_ in _slabs(shapes, lower, upper, k * d0):
-        wall, fluid = _selected(distance, points, d0, fluid_lower, fluid_upper)
-        total += int(np.count_nonzero(wall | fluid))
-    return float(total) * k**3
+    k = max(1, math.ceil((boxes / most_points) ** (1 / 3)))
+    thickness = k * math.ceil(WALL_LAYERS / k)  # whole spacings: a lattice plane aliases none
+    walls = count(lower, upper, 0, k * d0, thickness) * k**3 * WALL_LAYERS / thickness
+    inner_lower = np.maximum(fluid_lower, lower)
+    inner_upper = np.minimum(fluid_upper, upper)
+    kf = max(1, math.ceil(math.sqrt(points_in(inner_lower, inner_upper) / most_points)))
+    fluid = count(inner_lower, inner_upper, 1, (kf * d0, kf * d0, d0), WALL_LAYERS) * kf**2
+    return float(fluid + walls)
 
 
 def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lower, fluid_upper,
@@ -82,7 +110,8 @@ def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lowe
     computational box [lower, upper)."""
     wall_kind = np.array([WALL_KINDS[k] for k in kinds])
     fluid_parts, wall_parts = [], []
-    for points, distance, nearest, normals, behind in _slabs(shapes, lower, upper, d0):
+    for points, distance, nearest, normals, behind in _slabs(shapes, lower, upper, periodic,
+                                                              d0):
         wall, fluid = _selected(distance, points, d0, fluid_lower, fluid_upper)
         fluid_parts.append(points[fluid])
         first = wall & (distance > -d0) & (behind == 1)

@@ -6,9 +6,9 @@ walls are planes, so every reference below is computed from the planes alone. Wa
 with its surface at z = H (H such that the container holds the fluid's volume N d0^3 below
 it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
-* the pressure of the fluid particles next to each wall but the bed (within d0 of its plane)
-  and in the corners (next to two of them), per layer d0 thick, against rho g (H - z), every
-  layer from the bed up to 2 re below the surface (where a particle's neighbourhood is cut by
+* the pressure of the fluid particles next to each wall that is not horizontal (within d0 of
+  its plane) and in the corners (next to two of them), per layer d0 thick, against
+  rho g (H - z), every layer from the water's lowest point up to 2 re below the surface (where a particle's neighbourhood is cut by
   the surface);
 * each wall's load normal to it (``analysis.wall_loads``) against the integral of
   rho g (H - z) over its wetted face, and the height of its centre of pressure against that
@@ -75,6 +75,9 @@ def face_loads(planes, level: float, rho_g: float,
     loads = []
     for _, point, normal in planes:
         on = corners[np.abs((corners - point) @ normal) < 1e-9]
+        if len(on) < 3:  # the water does not touch this plane
+            loads.append((0.0, float("nan")))
+            continue
         a = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
         a /= np.linalg.norm(a)
         b = np.cross(normal, a)
@@ -117,7 +120,8 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     depth = surface_level(planes, fluid.sum() * d0**3, inside)
     expected = face_loads(planes, depth, rho_g, inside)
     sides = [k for k, (_, _, normal) in enumerate(planes) if abs(normal[2]) < 1.0 - 1e-9]
-    edges = np.arange(0.0, depth + d0, d0)
+    bottom = float(_water(planes, depth, inside)[:, 2].min())
+    edges = np.arange(bottom, depth + d0, d0)
     start = min(AVERAGE_FROM, 0.5 * case.time.end_time)
     sums = {}
     samples = [0]
@@ -152,6 +156,8 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     for k, (wall, point, normal) in enumerate(planes):
         f = mean[loads.names.index(wall)]
         force, centre = expected[k]
+        if force == 0.0:  # a dry wall: nothing to judge
+            continue
         normal_force = float(-f[:3] @ normal)  # the water pushes the wall outwards
         walls[wall] = {"force_N": normal_force, "expected_N": force,
                        "force_error": abs(normal_force - force) / force}
@@ -162,7 +168,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
             errors += [walls[wall]["force_error"], walls[wall]["centre_error"]]
         else:
             errors.append(walls[wall]["force_error"] / BED_TOLERANCE * TOLERANCE)
-    value = float(max(errors)) if outcome.status == "completed" else float("nan")
+    value = float(np.max(errors)) if outcome.status == "completed" else float("nan")  # NaN fails
 
     png = figure_path(out, name)
     fig, ax = plt.subplots(figsize=(4.8, 4.5), constrained_layout=True)

@@ -118,7 +118,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
                 details[key].update(bed_pressure_ratio=pressure.tolist(),
                                     bed_pressure_error=bed_error)
                 error = max(error, bed_error * TOLERANCE / BED_PRESSURE_TOLERANCE)
-            worst = max(worst, error)
+            worst = max(worst, error if math.isfinite(error) else math.inf)  # NaN fails
     details["status"] = "completed" if completed else "failed"
 
     png = figure_path(out, name)
