@@ -5,7 +5,9 @@ thread as Python: a few hundred particles and a few steps only. On a machine wit
 ``NUMBA_ENABLE_CUDASIM=0 pytest tests/test_cuda.py`` runs the same checks on the device.
 """
 
+import dataclasses
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -28,7 +30,8 @@ if usable:
     from debrismps.kinds import Kind
     from debrismps.neighbours import NeighbourList
     from debrismps.backends.assemble import assemble
-    from debrismps.backends import make_stepper
+    from debrismps.backends import BACKENDS, make_stepper
+    from debrismps.domain import Domain
     from debrismps.solver.simulation import Simulation
 
 # The device sums each particle's neighbours with the CPU's per-particle functions, so the
@@ -40,13 +43,62 @@ if usable:
 RELATIVE = 1e-10
 
 
+@pytest.fixture(autouse=True, scope="module")
+def quick_thread_switches():
+    """The simulator runs each block's 128 threads as Python threads, started one by one and
+    polled by the launching thread at every barrier; a thread that wants the interpreter's
+    lock waits up to the switch interval (5 ms by default) for the running one to let go,
+    and a scan's barriers hand the lock over most. With 1 ms the very same kernels run, to
+    the same results, in about two thirds of the time (a scan in half). Restored after this
+    module; nothing changes on a GPU."""
+    if not SIMULATED:
+        yield
+        return
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(0.001)
+    yield
+    sys.setswitchinterval(interval)
+
+
+def trimmed_parts(case, margin: float = 1.0):
+    """``assemble(case)`` in a box cut to its particles and ``margin`` d0 on each side along
+    the non-periodic axes (never beyond the case's box).
+
+    A case's box leaves the flow room to move into over a run: up to four empty d0 past the
+    walls, and room for a free surface to rise (21 d0 above the tiny dam break's bed). Every
+    build of the list sorts all the cells of the box (the reorder's keys, 2 cells + 1, then
+    the cells), each sort a scan whose barriers cost the simulator about half a second per
+    block of 128 cells: in the case's box most of these tests' time (the tiny flume's 2016
+    cells, 224 in the cut box). In the tests' few steps no particle moves a tenth of d0, so
+    the cut box holds every particle the case's box holds (the CPU gives the same state in
+    either box, to 1e-10), and the CPU and the device step the same cut box: every kind of
+    particle, every wall and every pass run as in the case's box."""
+    parts = assemble(case)
+    d0 = parts.kernel.d0
+    position, box = parts.state.position, parts.domain
+    lower = tuple(box.lower[a] if box.periodic[a]
+                  else max(box.lower[a], float(position[:, a].min()) - margin * d0)
+                  for a in range(3))
+    upper = tuple(box.upper[a] if box.periodic[a]
+                  else min(box.upper[a], float(position[:, a].max()) + margin * d0)
+                  for a in range(3))
+    return dataclasses.replace(parts, domain=Domain(lower, upper, box.periodic))
+
+
+def cpu_stepper(case):
+    """The CPU stepper of ``case`` in the cut box (``trimmed_parts``)."""
+    return BACKENDS["cpu"](trimmed_parts(case))
+
+
 def tiny_dam_break(law: str):
-    """A dam break periodic across, 6 particles wide (the fewest a periodic axis allows):
-    about 560 particles."""
+    """A dam break periodic across, 6 particles wide (the fewest a periodic axis allows), a
+    column 3 long and 4 high in a tank 8 long and 5 high: 504 particles, four of the
+    simulator's blocks of 128 threads (a column and a tank one higher, 558 particles, took a
+    fifth block in every kernel): the same column beside the same no-slip walls."""
     d0 = 0.025
     raw = dam_break_raw(d0, law)
-    raw["geometry"].update(length=8 * d0, width=6 * d0, height=6 * d0, column_length=3 * d0,
-                           column_height=5 * d0, periodic_y=True)
+    raw["geometry"].update(length=8 * d0, width=6 * d0, height=5 * d0, column_length=3 * d0,
+                           column_height=4 * d0, periodic_y=True)
     return parse_case(raw)
 
 
@@ -82,8 +134,9 @@ def assert_same_state(cpu, gpu):
 
 
 def step_both(case, steps):
-    cpu = make_stepper(case)
-    gpu = CudaExplicitMPS(assemble(case))
+    """Both steppers of ``case`` in the cut box (``trimmed_parts``), stepped together."""
+    cpu = cpu_stepper(case)
+    gpu = CudaExplicitMPS(trimmed_parts(case))
     assert_same_state(cpu, gpu)
     for _ in range(steps):
         assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
@@ -202,7 +255,9 @@ def test_counting_sort_and_scan():
     np.testing.assert_array_equal(sorter.order.copy_to_host(), np.argsort(keys, kind="stable"))
     expected = np.concatenate([[0], np.cumsum(np.bincount(keys, minlength=40))])
     np.testing.assert_array_equal(sorter.bucket_start.copy_to_host(), expected)
-    values = rng.integers(0, 9, 70_000 if not SIMULATED else 600).astype(np.int32)
+    # On the simulator two blocks and a part: the blocks' sums are scanned in turn and
+    # added back, as for any length past one block (a scan block costs it half a second).
+    values = rng.integers(0, 9, 70_000 if not SIMULATED else 300).astype(np.int32)
     out = cuda.device_array(len(values) + 1, np.int64)
     Scan()(cuda.to_device(values), len(values), out)
     np.testing.assert_array_equal(out.copy_to_host(), np.concatenate([[0], np.cumsum(values)]))
@@ -239,8 +294,7 @@ def both_from(case, change):
     """A CPU stepper of ``case`` whose state and boundaries ``change(stepper)`` altered (then
     sorted and listed), and its device twin with boundaries of its own."""
     import copy
-    import dataclasses
-    cpu = make_stepper(case)
+    cpu = cpu_stepper(case)  # in the cut box (``trimmed_parts``), which the twin takes
     change(cpu)
     cpu._rebuild()
     cpu._update_density()  # as the device stepper does when it is made
@@ -255,7 +309,7 @@ def test_inflow_on_the_device_matches_cpu():
     released into the flume and a new slice is added at its back."""
     from debrismps.boundaries.inflow import Inflow
     case = tiny_flume(0.0)
-    shift = 0.01 - 0.5 * make_stepper(case).next_dt() * case.inflow.velocity
+    shift = 0.01 - 0.5 * cpu_stepper(case).next_dt() * case.inflow.velocity
 
     def move_conveyor(stepper):
         inlet = stepper.state.kind == Kind.INLET
@@ -296,7 +350,7 @@ def test_outflow_on_the_device_matches_cpu():
     # No rebuild for the retirement (the skin test may still ask for one).
     assert gpu.neighbour_list.builds - builds[1] == cpu.neighbour_list.builds - builds[0]
     data = checkpoint_data(gpu)
-    resumed = make_stepper(case)
+    resumed = cpu_stepper(case)  # the same cut box: a checkpoint holds no box
     restore(resumed, data)
     assert math.isclose(resumed.step(), gpu.step(), rel_tol=1e-12)
     assert_same_state(resumed, gpu)
@@ -385,10 +439,14 @@ def test_collision_rules_on_the_device_match_cpu(disordered, rule, fluid, wall_g
 
 def test_the_candidate_wall_rules_on_the_device_match_cpu():
     """``wall_particle_pressure = "fluid"`` (its pass over the listed walls) and
-    ``wall_pressure = "renormalised"`` (its correction rule) in a small closed tank."""
+    ``wall_pressure = "renormalised"`` (its correction rule) in a small closed tank: 3 x 3
+    x 4 fluid particles in walls 5 high, 639 particles, five of the simulator's blocks (a
+    tank 5 long and 6 high took seven). Every fluid particle has walls within re on two
+    sides or more, as in the longer tank, and the tank keeps its bed, four side walls,
+    their edges and corners, and walls above the free surface."""
     case = parse_case({
         "case": {"name": "tiny_closed_tank"},
-        "geometry": {"type": "tank", "length": 0.1, "width": 0.06, "height": 0.12,
+        "geometry": {"type": "tank", "length": 0.06, "width": 0.06, "height": 0.1,
                      "fluid_depth": 0.08, "periodic_y": False, "wall": "noslip"},
         "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
         "numerics": {"sound_speed": 10.0, "wall_particle_pressure": "fluid",
