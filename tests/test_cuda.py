@@ -457,3 +457,21 @@ def test_the_candidate_wall_rules_on_the_device_match_cpu():
     assert names.index("wall_pressure") == names.index("collide_and_compress") + 1
     walls = cpu.state.kind != Kind.FLUID
     assert np.any(cpu.state.pressure[walls] > 0)
+
+
+def test_the_walls_by_their_surface_on_the_device_match_cpu():
+    """``wall_model = "surface"`` (its density and correction rules, with the walls' shapes
+    and the virtual points as array constants on the device): the small closed tank of
+    ``test_the_candidate_wall_rules_on_the_device_match_cpu``, its bed and four walls as
+    planes, every fluid particle next to two walls or more, 3 steps against the CPU."""
+    case = parse_case({
+        "case": {"name": "tiny_closed_tank"},
+        "geometry": {"type": "tank", "length": 0.06, "width": 0.06, "height": 0.1,
+                     "fluid_depth": 0.08, "periodic_y": False, "wall": "noslip"},
+        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
+        "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
+        "time": {"end_time": 0.01}})
+    cpu, gpu = step_both(case, steps=3)
+    assert cpu.plan.surfaces is not None and len(cpu.plan.surfaces.shapes) == 5
+    fluid = cpu.state.kind == Kind.FLUID
+    assert np.any(cpu.state.pressure[fluid] > 0)

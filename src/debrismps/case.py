@@ -328,6 +328,22 @@ class Numerics(Section):
     wall_collision: Literal["normal", "pair"] = "normal"
     wall_pressure: Literal["normal", "pair", "renormalised"] = "normal"
     wall_particle_pressure: Literal["density", "fluid"] = "density"
+    # What the fluid's number density, pressure gradient and wall collisions take the walls
+    # from: "particles", the wall particles on the lattice, or "surface", the walls' surfaces
+    # (their signed distance and normal, physics.wall_surface). docs/walls.md.
+    wall_model: Literal["particles", "surface"] = "particles"
+
+    @model_validator(mode="after")
+    def _wall_switches_of_the_model(self):
+        particle_rules = {"wall_collision": "normal", "wall_pressure": "normal",
+                          "wall_particle_pressure": "density"}
+        set_here = [f"{k} = {getattr(self, k)!r}" for k, v in particle_rules.items()
+                    if getattr(self, k) != v]
+        if self.wall_model == "surface" and set_here:
+            raise ValueError(f"{', '.join(set_here)}: a rule of the wall particles, which "
+                             f"wall_model = 'surface' does not use; leave it out, or use "
+                             f"wall_model = 'particles'")
+        return self
     # How two moving particles closer than the collision distance are kept apart: "velocity",
     # they exchange the approaching part of their relative velocity (the textbook's rule), or
     # "position", they are moved apart and exchange no momentum. docs/method.md.

@@ -28,7 +28,8 @@ they fall by 3.5 times any change of that standoff (docs/walls.md).
 steps it samples, before each such pass it runs the pass's rule once more per wall, with the
 neighbour list of each fluid particle cut down to that wall's particles and its outputs into
 scratch arrays, so the pass then runs on inputs it has not changed. A pass that adds to
-``acceleration`` must write nothing else (every law's and the bed's does)."""
+``acceleration`` must write nothing else (every law's and the bed's does). With the walls by
+their surface (``physics.wall_surface``) a wall's collisions are those with its surface."""
 
 from __future__ import annotations
 
@@ -37,12 +38,25 @@ from numba import njit
 
 from ..cpu.drivers import run_pass
 from ..physics.wall_pressure import surface_pressure_at
+from ..physics.wall_surface import collision_reach, surface_collisions
 from ..step.declare import ParticlePass
 from ..step.plan import COLLIDE_AND_COMPRESS, CORRECT
 
 SURFACE_PRESSURE = ParticlePass("surface_pressure", surface_pressure_at, "walls")
 _NONE = np.zeros(0, dtype=np.int64)
 COMPONENTS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+
+
+@njit(cache=True)
+def surface_collision_changes(position, velocity, rows, code, parameters, reach, restitution,
+                              only):
+    """The velocity change that wall ``only`` of the walls by their surface gives each of the
+    fluid particles ``rows`` in the step's collisions."""
+    change = np.zeros((rows.size, 3))
+    for k in range(rows.size):
+        change[k, 0], change[k, 1], change[k, 2], _ = surface_collisions(
+            position, velocity, code, parameters, reach, restitution, only, rows[k])
+    return change
 
 
 def surface_pressure(stepper, rows: np.ndarray | None = None) -> np.ndarray:
@@ -190,6 +204,17 @@ class WallLoads:
 
     def _add_collisions(self, stepper) -> None:
         s = stepper.state
+        surfaces = stepper.plan.surfaces
+        if surfaces is not None:  # the walls by their surface: each wall's own collisions
+            rows = stepper.fluid
+            d0 = stepper.kernel.d0
+            reach = collision_reach((stepper.model.collision_distance * d0) ** 2, d0)
+            for k, w in enumerate(surfaces.walls):
+                change = surface_collision_changes(
+                    s.position, s.velocity, rows, surfaces.code, surfaces.parameters, reach,
+                    stepper.model.restitution, k)
+                self._add(w, s.position[rows], change / stepper._dt)
+            return
         for w, starts, flat, rows in self._parts:
             velocity = s.velocity.copy()
             run_pass(COLLIDE_AND_COMPRESS, self._part_names(

@@ -9,10 +9,13 @@ the very same state.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..boundaries import Inflow, Outflow
 from ..boundaries.bed_friction import BedFriction
+from ..boundaries.wall_surfaces import WallSurfaces
 from ..case import Case
-from ..geometry import build, wall_names
+from ..geometry import build, wall_names, wall_shapes
 from ..operators.kernel import KernelConstants
 from ..rheology import Rheology
 from ..rheology.registry import registered_laws
@@ -23,6 +26,9 @@ from ..step.timestep import TimeStepLimits
 
 def assemble(case: Case) -> Parts:
     state, domain = build(case)
+    surfaces = build_surfaces(case)
+    if surfaces is not None:
+        state.take(np.flatnonzero(surfaces.clearance(state, case.particles.d0)))
     state, boundaries = build_boundaries(case, state)
     d0 = case.particles.d0
     n = case.numerics
@@ -36,7 +42,17 @@ def assemble(case: Case) -> Parts:
                             n.courant_viscous, n.fixed_dt)
     return Parts(state, domain, KernelConstants.for_lattice(d0, case.particles.re),
                  build_rheology(case), model, limits, boundaries, skin=n.neighbour_skin,
-                 forces=build_forces(case, state), wall_names=wall_names(case))
+                 forces=build_forces(case, state), wall_names=wall_names(case),
+                 surfaces=surfaces)
+
+
+def build_surfaces(case: Case) -> WallSurfaces | None:
+    """The walls by their surfaces, where ``[numerics] wall_model = "surface"``."""
+    if case.numerics.wall_model != "surface":
+        return None
+    shapes = wall_shapes(case)
+    return WallSurfaces([s for s in shapes if s is not None],
+                        [k for k, s in enumerate(shapes) if s is not None])
 
 
 def build_rheology(case: Case) -> Rheology:

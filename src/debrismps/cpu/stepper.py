@@ -20,7 +20,7 @@ from ..state import ParticleState
 from ..step.counters import StepCounters, restore_stepper_section, stepper_section
 from ..step.parts import Parts
 from ..step.passes import fluid_speed_stats
-from ..step.plan import COLLIDE_AND_COMPRESS, StepPlan
+from ..step.plan import StepPlan
 from .drivers import find_set, run_pass, schedule
 
 
@@ -58,7 +58,8 @@ class ExplicitMPS:
         return Parts(self.state, self.domain, self.kernel, self.rheology, self.model,
                      self.limits, tuple(self.boundaries),
                      skin=self.neighbour_list.skin / self.kernel.d0, time=self.time,
-                     forces=self.forces, wall_names=self.wall_names)
+                     forces=self.forces, wall_names=self.wall_names,
+                     surfaces=self.plan.surfaces)
 
     # --- bookkeeping ------------------------------------------------------------------------
 
@@ -157,7 +158,7 @@ class ExplicitMPS:
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
-        self._run(COLLIDE_AND_COMPRESS, None, swap=False, limit2=0.0)
+        self._run(*self.plan.density_pass, swap=False, limit2=0.0)
 
     def speed_stats(self) -> tuple[float, float]:
         return fluid_speed_stats(self.state.velocity, self.state.kind)
@@ -199,7 +200,7 @@ class ExplicitMPS:
         started = clock()
         self.counters.steps += 1
         self.counters.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
-        self.counters.collisions += int(results[None]["collide_and_compress"][0])
+        self.counters.collisions += int(results[self.plan.density_pass[1]]["collide_and_compress"][0])
         self.time += dt
         self.last_dt = dt
         changes = self.plan.finish(results, self.time, dt, lambda: self.state.id.max())

@@ -20,7 +20,7 @@ from ..neighbours import Neighbourhood, skin_may_close
 from ..state import ParticleState
 from ..step.counters import StepCounters, restore_stepper_section, stepper_section
 from ..step.parts import Parts
-from ..step.plan import COLLIDE_AND_COMPRESS, StepPlan
+from ..step.plan import StepPlan
 from . import kernels
 from .device import SIMULATED, THREADS, blocks, require_device
 from .drivers import find_set, run_pass
@@ -72,6 +72,7 @@ class CudaExplicitMPS:
         self.neighbour_list = DeviceNeighbourList(domain, kernel.re, parts.skin * kernel.d0)
         self.plan = StepPlan.of(parts, self.rheology, self.boundaries,
                                 self.neighbour_list.cutoff)
+        self.plan.move_arrays(cuda.to_device)
         # Each reduced value of each pass has a slot of the summary.
         self._slots, first = [], kernels.PASS_SLOTS
         for _, step_pass, _ in self.plan.passes:
@@ -172,7 +173,7 @@ class CudaExplicitMPS:
 
     def _update_density(self) -> None:
         """Number density and pressure of the current positions (for output at t = 0)."""
-        index = [p for _, p, _ in self.plan.passes].index(COLLIDE_AND_COMPRESS)
+        index = [p for _, p, _ in self.plan.passes].index(self.plan.density_pass[0])
         self._run(index, swap=False, limit2=0.0)
         self._particles.step_version += 1
 
@@ -237,7 +238,7 @@ class CudaExplicitMPS:
         c = self.counters
         c.steps += 1
         c.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
-        c.collisions += int(results[None]["collide_and_compress"][0])
+        c.collisions += int(results[self.plan.density_pass[1]]["collide_and_compress"][0])
         self.time += dt
         self.last_dt = dt
         seconds = c.phase_seconds

@@ -11,6 +11,8 @@ from ..state import ParticleState
 from .channel import CHANNEL_WALLS, build_channel
 from .flume import FLUME_WALLS, build_flume
 from .tank import TANK_WALLS, build_tank
+from .lattice import lattice_counts
+from .shapes import HalfSpace
 from .walls import build_walls
 
 
@@ -54,6 +56,29 @@ def _check_walls_built(case: Case, state: ParticleState) -> None:
                             f"the box, or behind another wall")
 
 
+def wall_shapes(case: Case) -> tuple:
+    """The shape of each named wall (``wall_names``; ``shapes``), None for a name that has no
+    particles: the walls by their surface (``[numerics] wall_model = "surface"``) take these.
+    A flume's or a tank's side walls are whole planes: their top edge is not a surface."""
+    g = case.geometry
+    d0 = case.particles.d0
+    if g.type == "walls":
+        return tuple(w.solid() for w in g.walls)
+    bed = HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    if g.type in ("channel", "slope_layer"):
+        gap = lattice_counts((1.0, 1.0, g.gap), d0)[2] * d0 if g.type == "channel" else None
+        return (bed, HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)) if gap else None)
+    if g.type == "flume":
+        width = lattice_counts((1.0, g.width, 1.0), d0)[1] * d0
+        return (bed, HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+                HalfSpace((0.0, width, 0.0), (0.0, -1.0, 0.0)))
+    nx, ny, _ = lattice_counts((g.length, g.width, g.height), d0)
+    sides = (None, None) if g.periodic_y else (
+        HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), HalfSpace((0.0, ny * d0, 0.0), (0.0, -1.0, 0.0)))
+    return (bed, HalfSpace((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
+            HalfSpace((nx * d0, 0.0, 0.0), (-1.0, 0.0, 0.0)), *sides)
+
+
 def wall_names(case: Case) -> tuple[str, ...]:
     """The names of the case's walls: ``ParticleState.wall`` of a wall particle indexes them
     (a name may have no particles, as the y walls of a tank periodic in y)."""
@@ -65,4 +90,4 @@ def wall_names(case: Case) -> tuple[str, ...]:
     return FLUME_WALLS if kind == "flume" else TANK_WALLS
 
 
-__all__ = ["build", "wall_names", "build_tank", "build_channel", "build_flume", "build_walls"]
+__all__ = ["build", "wall_names", "wall_shapes", "build_tank", "build_channel", "build_flume", "build_walls"]

@@ -8,6 +8,10 @@ becomes a wall by giving the same two things.
 
 A half-space's distance is exact. A paraboloid's is its vertical gap times the cosine of the
 surface's slope, exact to first order in the distance over the radius of curvature.
+
+The formula of each shape is one compiled function (``physics.wall_surface.surface_distance``),
+which the builders call over arrays of points and the step's walls by their surface call at
+each particle: a shape is a code (``PLANE``, ``PARABOLOID``) and a row of eight parameters.
 """
 
 from __future__ import annotations
@@ -15,6 +19,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
+
+from ..physics.wall_surface import PARABOLOID, PARAMETERS, PLANE, surface_distance
+
+@njit(cache=True)
+def _distances(code, parameters, points):
+    d = np.empty(len(points))
+    n = np.empty((len(points), 3))
+    for k in range(len(points)):
+        d[k], n[k, 0], n[k, 1], n[k, 2] = surface_distance(code, parameters, 0, points[k, 0],
+                                                           points[k, 1], points[k, 2])
+    return d, n
 
 
 def _unit(vector) -> np.ndarray:
@@ -23,34 +39,54 @@ def _unit(vector) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
+class Shape:
+    """A solid given by a code of ``surface_distance`` and its parameters."""
+
+    code: int
+
+    def parameters(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        return _distances(np.array([self.code]), self.parameters()[None, :], points)
+
+
 @dataclass(frozen=True)
-class HalfSpace:
+class HalfSpace(Shape):
     """The solid behind a plane: the points x with (x - point) . normal < 0; ``normal`` points
     into the fluid. A bed, a side wall or an end wall at any angle."""
 
     point: tuple[float, float, float]
     normal: tuple[float, float, float]
+    code = PLANE
 
-    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        n = _unit(self.normal)
-        d = (points - np.asarray(self.point, dtype=np.float64)) @ n
-        return d, np.broadcast_to(n, points.shape)
+    def parameters(self) -> np.ndarray:
+        row = np.zeros(PARAMETERS)
+        row[:3] = self.point
+        row[3:6] = _unit(self.normal)
+        return row
 
 
 @dataclass(frozen=True)
-class Paraboloid:
+class Paraboloid(Shape):
     """The solid below the surface z = z_v + ((x - x_v)^2 + (y - y_v)^2) / (2 R) of a bowl,
     ``vertex`` (x_v, y_v, z_v) its lowest point and ``radius`` R its radius of curvature
     there."""
 
     vertex: tuple[float, float, float]
     radius: float
+    code = PARABOLOID
 
-    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        x = points - np.asarray(self.vertex, dtype=np.float64)
-        slope_x = x[:, 0] / self.radius
-        slope_y = x[:, 1] / self.radius
-        height = (x[:, 0] ** 2 + x[:, 1] ** 2) / (2.0 * self.radius)
-        stretch = np.hypot(1.0, np.hypot(slope_x, slope_y))
-        normal = np.stack([-slope_x, -slope_y, np.ones_like(slope_x)], axis=1) / stretch[:, None]
-        return (x[:, 2] - height) / stretch, normal
+    def parameters(self) -> np.ndarray:
+        row = np.zeros(PARAMETERS)
+        row[:3] = self.vertex
+        row[3] = self.radius
+        return row
+
+
+def shape_table(shapes) -> tuple[np.ndarray, np.ndarray]:
+    """(codes, parameters) of ``shapes``, the arrays ``surface_distance`` reads."""
+    codes = np.array([s.code for s in shapes], dtype=np.int64)
+    parameters = np.array([s.parameters() for s in shapes]).reshape(len(shapes), PARAMETERS)
+    return codes, parameters

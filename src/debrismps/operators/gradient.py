@@ -21,6 +21,7 @@ the gradient along the wall back, which the projection had cut (docs/walls.md).
 from numba import njit
 
 from ..fastmath import FAST_MATH
+from ..kinds import WALL_NOSLIP, WALL_SLIP
 from .kernel import DIMENSIONS
 from .pair import gradient_pair, lesser
 
@@ -41,15 +42,18 @@ WALL_GRADIENTS = {"pair": WALL_PAIR, "normal": WALL_NORMAL, "renormalised": WALL
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
-    """Gradient of ``field`` at particle i in the chosen reference form; the neighbourhood's
-    ``normal`` holds the unit wall normal of each wall particle and 0 for every other particle.
+def gradient_sums(neighbourhood, field, form, along_wall_normals, moving_only, i):
+    """(sum_j (phi_j - phi_ref) e_j, -phi_ref) of particle i in the chosen reference form,
+    e_j = r_ij w_ij/|r_ij|^2, the gradient but for the factor Ds/n0; the neighbourhood's
+    ``normal`` holds the unit wall normal of each wall particle and 0 for every other
+    particle. With ``moving_only`` the wall neighbours are left out (the surface walls give
+    theirs, ``physics.wall_surface``).
 
-    One neighbour loop for every form: with e_j = r_ij w_ij/|r_ij|^2, the sum
-    sum_j (phi_j - phi_ref) e_j is accumulated as sum_j phi_j e_j - phi_ref sum_j e_j, so the
-    minimum that ``MIN_PRESSURE`` needs is found in the same loop instead of a pass before.
+    One neighbour loop for every form: the sum is accumulated as
+    sum_j phi_j e_j - phi_ref sum_j e_j, so the minimum that ``MIN_PRESSURE`` needs is found in
+    the same loop instead of a pass before.
     """
-    position, _, normal, start, neighbours, re, period = neighbourhood
+    position, kind, normal, start, neighbours, re, period = neighbourhood
     re2 = re * re
     projecting = 1.0 if along_wall_normals else 0.0
     lowest = field[i]
@@ -72,6 +76,8 @@ def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
         dx += along * nx - unit * dx
         dy += along * ny - unit * dy
         dz += along * nz - unit * dz
+        if moving_only:
+            f *= 0.0 if kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP else 1.0
         phi = field[j]
         gx += phi * f * dx
         gy += phi * f * dy
@@ -80,8 +86,9 @@ def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
         ey += f * dy
         ez += f * dz
         # A select, not a branch: whether a listed pair lies within re is unpredictable. A
-        # pair beyond re offers phi_i, which the minimum already holds.
-        lowest = lesser(lowest, phi if r2 < re2 else field[i])
+        # pair beyond re (or left out) offers phi_i, which the minimum already holds.
+        within = (r2 < re2 and f > 0.0) if moving_only else r2 < re2
+        lowest = lesser(lowest, phi if within else field[i])
     if form == MIN_PRESSURE:
         shift = -lowest
     elif form == SUM:
@@ -90,8 +97,33 @@ def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
         shift = field[i] - 2.0 * lowest
     else:
         shift = -field[i]
+    return gx + shift * ex, gy + shift * ey, gz + shift * ez, shift
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def hydrostatic_estimate(neighbourhood, pressure, body_force, density, i):
+    """The pressure at particle i from its moving neighbours', each carried to i with the
+    hydrostatic term, sum_j w_ij (p_j + rho g . (x_i - x_j)) / sum_j w_ij (Adami, Hu & Adams
+    2012, taken at a fluid particle); p_i where it has no moving neighbour within re."""
+    position, kind, _, start, neighbours, re, period = neighbourhood
+    total = 0.0
+    weights = 0.0
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        dx, dy, dz, _, w, _ = gradient_pair(position, i, j, period, re)
+        w *= 0.0 if kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP else 1.0
+        total += w * (pressure[j] - density * (body_force[0] * dx + body_force[1] * dy
+                                               + body_force[2] * dz))
+        weights += w
+    return total / weights if weights > 0.0 else pressure[i]
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def gradient_at(neighbourhood, field, n0, form, along_wall_normals, i):
+    """Gradient of ``field`` at particle i in the chosen reference form (``gradient_sums``)."""
+    gx, gy, gz, _ = gradient_sums(neighbourhood, field, form, along_wall_normals, False, i)
     scale = DIMENSIONS / n0
-    return scale * (gx + shift * ex), scale * (gy + shift * ey), scale * (gz + shift * ez)
+    return scale * gx, scale * gy, scale * gz
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -120,13 +152,16 @@ def wall_tangential_moment(neighbourhood, i):
         ax = unit * (dx - along * nx)
         ay = unit * (dy - along * ny)
         az = unit * (dz - along * nz)
-        t00 += f * ax * ax
-        t01 += f * ax * ay
-        t02 += f * ax * az
-        t11 += f * ay * ay
-        t12 += f * ay * az
-        t22 += f * az * az
+        t00, t01, t02, t11, t12, t22 = moment_added(t00, t01, t02, t11, t12, t22, f, ax, ay,
+                                                    az)
     return t00, t01, t02, t01, t11, t12, t02, t12, t22
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def moment_added(t00, t01, t02, t11, t12, t22, f, ax, ay, az):
+    """The symmetric moment (t00, t01, t02, t11, t12, t22) with f a (x) a added."""
+    return (t00 + f * ax * ax, t01 + f * ax * ay, t02 + f * ax * az, t11 + f * ay * ay,
+            t12 + f * ay * az, t22 + f * az * az)
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -136,26 +171,25 @@ def renormalised_gradient_at(neighbourhood, field, n0, form, i):
     along a wall then has its gradient along the wall back, which the projection had cut by
     the wall particles' share of the moment. M = I where i has no wall neighbour."""
     gx, gy, gz = gradient_at(neighbourhood, field, n0, form, True, i)
-    t00, t01, t02, t10, t11, t12, t20, t21, t22 = wall_tangential_moment(neighbourhood, i)
-    s = DIMENSIONS / n0
-    m00 = 1.0 - s * t00
-    m01 = -s * t01
-    m02 = -s * t02
-    m10 = -s * t10
-    m11 = 1.0 - s * t11
-    m12 = -s * t12
-    m20 = -s * t20
-    m21 = -s * t21
-    m22 = 1.0 - s * t22
-    c00 = m11 * m22 - m12 * m21
-    c01 = m02 * m21 - m01 * m22
+    t00, t01, t02, _, t11, t12, _, _, t22 = wall_tangential_moment(neighbourhood, i)
+    return renormalised(gx, gy, gz, t00, t01, t02, t11, t12, t22, DIMENSIONS / n0)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def renormalised(gx, gy, gz, t00, t01, t02, t11, t12, t22, scale):
+    """M^-1 g with M = I - scale T, T the symmetric moment (t00, t01, t02, t11, t12, t22)."""
+    m00 = 1.0 - scale * t00
+    m01 = -scale * t01
+    m02 = -scale * t02
+    m11 = 1.0 - scale * t11
+    m12 = -scale * t12
+    m22 = 1.0 - scale * t22
+    c00 = m11 * m22 - m12 * m12
+    c01 = m02 * m12 - m01 * m22
     c02 = m01 * m12 - m02 * m11
-    c10 = m12 * m20 - m10 * m22
-    c11 = m00 * m22 - m02 * m20
-    c12 = m02 * m10 - m00 * m12
-    c20 = m10 * m21 - m11 * m20
-    c21 = m01 * m20 - m00 * m21
-    c22 = m00 * m11 - m01 * m10
-    det = m00 * c00 + m01 * c10 + m02 * c20
-    return ((c00 * gx + c01 * gy + c02 * gz) / det, (c10 * gx + c11 * gy + c12 * gz) / det,
-            (c20 * gx + c21 * gy + c22 * gz) / det)
+    c11 = m00 * m22 - m02 * m02
+    c12 = m02 * m01 - m00 * m12
+    c22 = m00 * m11 - m01 * m01
+    det = m00 * c00 + m01 * c01 + m02 * c02
+    return ((c00 * gx + c01 * gy + c02 * gz) / det, (c01 * gx + c11 * gy + c12 * gz) / det,
+            (c02 * gx + c12 * gy + c22 * gz) / det)

@@ -5,13 +5,18 @@ gradient of ``operators.gradient`` in the form the case chooses (``numerics.pres
 and wall neighbours pushing along their wall's normal (``wall_pressure = "normal"``) or along
 the pair (``"pair"``): ``correct_at``; or along their normals with the gradient's moment along
 the wall completed (``"renormalised"``: ``correct_renormalised_at``). The step's plan takes
-one rule or the other, so that each driver holds one gradient loop.
+one rule or the other, so that each driver holds one gradient loop. With the walls by their
+surface (``[numerics] wall_model = "surface"``) the walls' part comes from their surfaces
+instead: ``correct_surface_at``.
 """
 
 from numba import njit
 
 from ..fastmath import FAST_MATH
-from ..operators.gradient import WALL_NORMAL, gradient_at, renormalised_gradient_at
+from ..operators.gradient import (WALL_NORMAL, gradient_at, gradient_sums, hydrostatic_estimate,
+                                  renormalised, renormalised_gradient_at)
+from ..operators.kernel import DIMENSIONS
+from .wall_surface import virtual_wall_sums
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -42,3 +47,20 @@ def correct_renormalised_at(neighbourhood, velocity, pressure, n0, form, density
     """Steps 6-7 for particle i with ``renormalised_gradient_at``."""
     gx, gy, gz = renormalised_gradient_at(neighbourhood, pressure, n0, form, i)
     moved_by(neighbourhood[0], velocity, gx, gy, gz, density, dt, position_out, velocity_out, i)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def correct_surface_at(neighbourhood, velocity, pressure, n0, form, density, dt, d0,
+                       body_force, surface_code, surface_parameters, surface_offsets,
+                       position_out, velocity_out, i):
+    """Steps 6-7 for particle i with the walls by their surface (``physics.wall_surface``):
+    the fluid neighbours' sum, the virtual wall points' push, the moment along the walls."""
+    gx, gy, gz, shift = gradient_sums(neighbourhood, pressure, form, False, True, i)
+    wall = hydrostatic_estimate(neighbourhood, pressure, body_force, density, i)
+    _, cx, cy, cz, t00, t01, t02, t11, t12, t22 = virtual_wall_sums(
+        neighbourhood[0], surface_code, surface_parameters, surface_offsets, d0,
+        neighbourhood[5], body_force, density, wall, shift, True, i)
+    scale = DIMENSIONS / n0
+    gx, gy, gz = renormalised(gx + cx, gy + cy, gz + cz, t00, t01, t02, t11, t12, t22, scale)
+    moved_by(neighbourhood[0], velocity, scale * gx, scale * gy, scale * gz, density, dt,
+             position_out, velocity_out, i)

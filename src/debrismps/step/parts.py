@@ -54,3 +54,4 @@ class Parts:
     time: float = 0.0
     forces: tuple = ()  # plug-ins adding accelerations after the law's: the bed's friction
     wall_names: tuple = ()  # the named walls ``state.wall`` indexes (``geometry.wall_names``)
+    surfaces: object = None  # the walls by their surfaces (``boundaries.wall_surfaces``)

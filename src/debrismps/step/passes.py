@@ -16,6 +16,7 @@ from ..operators.kernel import weight
 from ..operators.pair import lesser, pair_vector
 from ..physics.collision import FLUID_POSITION, impulse_from, separation
 from ..physics.equation_of_state import pressure_from_number_density
+from ..physics.wall_surface import collision_reach, surface_collisions, virtual_wall_sums
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -42,6 +43,76 @@ def predict_at(position, velocity, kind, acceleration, body_force, dt, position_
         acceleration[i, a] = 0.0
 
 
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def density_and_nearest(neighbourhood, fixed_density, limit2, moving_only, i):
+    """(number density, the least of ``limit2`` and the nearest neighbour's squared
+    distance) of particle i; with ``moving_only`` its wall neighbours left out (the surface
+    walls give theirs)."""
+    position, kind, _, start, neighbours, re, period = neighbourhood
+    total = fixed_density[i]
+    nearest2 = limit2
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        _, _, _, r2 = pair_vector(position, i, j, period)
+        counted = 0.0 if moving_only and (kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP) else 1.0
+        total += counted * weight(math.sqrt(r2), re)  # math.sqrt: the GPU target has no np.sqrt
+        nearest2 = lesser(nearest2, r2 if counted > 0.0 else limit2)
+    return total, nearest2
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def pair_collisions(neighbourhood, velocity, limit2, restitution, wall_rule, fluid_rule,
+                    moving_only, i):
+    """(position change, velocity change, count) of fluid particle i from the neighbours
+    closer than the collision distance; with ``moving_only`` its wall neighbours left out."""
+    position, kind, normal, start, neighbours, re, period = neighbourhood
+    ux = velocity[i, 0]
+    uy = velocity[i, 1]
+    uz = velocity[i, 2]
+    cx = 0.0
+    cy = 0.0
+    cz = 0.0
+    sx = 0.0
+    sy = 0.0
+    sz = 0.0
+    collisions = 0
+    by_position = fluid_rule == FLUID_POSITION
+    for k in range(start[i], start[i + 1]):
+        j = neighbours[k]
+        dx, dy, dz, r2 = pair_vector(position, i, j, period)
+        wall = kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP
+        if r2 < limit2 and not (moving_only and wall):
+            if by_position and not wall:
+                ex, ey, ez = separation(dx, dy, dz, r2, limit2)
+                sx += ex
+                sy += ey
+                sz += ez
+                collisions += 1
+            else:
+                ex, ey, ez = impulse_from(ux, uy, uz, velocity, kind, normal, j, dx, dy, dz,
+                                          r2, restitution, wall_rule)
+                if ex != 0.0 or ey != 0.0 or ez != 0.0:
+                    collisions += 1
+                cx += ex
+                cy += ey
+                cz += ez
+    return sx, sy, sz, cx, cy, cz, collisions
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def moved_and_compressed(position, velocity, density, sound_speed, n0, total, sx, sy, sz, cx,
+                         cy, cz, position_out, velocity_out, number_density, pressure, i):
+    """Particle i's collided position and velocity, number density and pressure, written."""
+    position_out[i, 0] = position[i, 0] + sx
+    position_out[i, 1] = position[i, 1] + sy
+    position_out[i, 2] = position[i, 2] + sz
+    velocity_out[i, 0] = velocity[i, 0] + cx
+    velocity_out[i, 1] = velocity[i, 1] + cy
+    velocity_out[i, 2] = velocity[i, 2] + cz
+    number_density[i] = total
+    pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
+
+
 @njit(fastmath=FAST_MATH, cache=True)  # called, not inlined: the parallel loop compiles faster
 def collide_and_compress_at(neighbourhood, fixed_density, velocity, n0, limit2, restitution,
                             wall_rule, fluid_rule, density, sound_speed, position_out,
@@ -56,51 +127,48 @@ def collide_and_compress_at(neighbourhood, fixed_density, velocity, n0, limit2, 
     closer than the collision distance (a few in ten thousand) runs the collision loop.
     Kept apart, the density loop vectorises (``operators.pair``).
     """
-    position, kind, normal, start, neighbours, re, period = neighbourhood
-    total = fixed_density[i]
-    nearest2 = limit2
-    for k in range(start[i], start[i + 1]):
-        _, _, _, r2 = pair_vector(position, i, neighbours[k], period)
-        total += weight(math.sqrt(r2), re)  # math.sqrt: the GPU target has no np.sqrt
-        nearest2 = lesser(nearest2, r2)
-    ux = velocity[i, 0]
-    uy = velocity[i, 1]
-    uz = velocity[i, 2]
-    cx = 0.0
-    cy = 0.0
-    cz = 0.0
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
+    total, nearest2 = density_and_nearest(neighbourhood, fixed_density, limit2, False, i)
+    sx = sy = sz = cx = cy = cz = 0.0
     collisions = 0
-    if kind[i] == FLUID and nearest2 < limit2:
-        by_position = fluid_rule == FLUID_POSITION
-        for k in range(start[i], start[i + 1]):
-            j = neighbours[k]
-            dx, dy, dz, r2 = pair_vector(position, i, j, period)
-            if r2 < limit2:
-                if by_position and kind[j] != WALL_NOSLIP and kind[j] != WALL_SLIP:
-                    ex, ey, ez = separation(dx, dy, dz, r2, limit2)
-                    sx += ex
-                    sy += ey
-                    sz += ez
-                    collisions += 1
-                else:
-                    ex, ey, ez = impulse_from(ux, uy, uz, velocity, kind, normal, j, dx, dy, dz,
-                                              r2, restitution, wall_rule)
-                    if ex != 0.0 or ey != 0.0 or ez != 0.0:
-                        collisions += 1
-                    cx += ex
-                    cy += ey
-                    cz += ez
-    position_out[i, 0] = position[i, 0] + sx
-    position_out[i, 1] = position[i, 1] + sy
-    position_out[i, 2] = position[i, 2] + sz
-    velocity_out[i, 0] = ux + cx
-    velocity_out[i, 1] = uy + cy
-    velocity_out[i, 2] = uz + cz
-    number_density[i] = total
-    pressure[i] = pressure_from_number_density(total, n0, density, sound_speed)
+    if neighbourhood[1][i] == FLUID and nearest2 < limit2:
+        sx, sy, sz, cx, cy, cz, collisions = pair_collisions(
+            neighbourhood, velocity, limit2, restitution, wall_rule, fluid_rule, False, i)
+    moved_and_compressed(neighbourhood[0], velocity, density, sound_speed, n0, total, sx, sy,
+                         sz, cx, cy, cz, position_out, velocity_out, number_density, pressure, i)
+    return collisions
+
+
+@njit(fastmath=FAST_MATH, cache=True)
+def collide_and_compress_surface_at(neighbourhood, fixed_density, velocity, n0, limit2,
+                                    restitution, fluid_rule, density, sound_speed, d0,
+                                    body_force, surface_code, surface_parameters,
+                                    surface_offsets, position_out, velocity_out,
+                                    number_density, pressure, i):
+    """``collide_and_compress_at`` with the walls by their surface (``physics.wall_surface``):
+    a moving particle's number density has the virtual wall points' part instead of its wall
+    neighbours', and a fluid particle collides with the walls' surfaces instead of their
+    particles."""
+    position, kind = neighbourhood[0], neighbourhood[1]
+    total, nearest2 = density_and_nearest(neighbourhood, fixed_density, limit2, True, i)
+    sx = sy = sz = cx = cy = cz = 0.0
+    collisions = 0
+    if kind[i] != WALL_NOSLIP and kind[i] != WALL_SLIP:
+        total += virtual_wall_sums(position, surface_code, surface_parameters, surface_offsets,
+                                   d0, neighbourhood[5], body_force, density, 0.0, 0.0, False,
+                                   i)[0]
+    if kind[i] == FLUID:
+        if nearest2 < limit2:
+            sx, sy, sz, cx, cy, cz, collisions = pair_collisions(
+                neighbourhood, velocity, limit2, restitution, 0, fluid_rule, True, i)
+        wx, wy, wz, hits = surface_collisions(position, velocity, surface_code,
+                                              surface_parameters, collision_reach(limit2, d0),
+                                              restitution, -1, i)
+        cx += wx
+        cy += wy
+        cz += wz
+        collisions += hits
+    moved_and_compressed(position, velocity, density, sound_speed, n0, total, sx, sy, sz, cx,
+                         cy, cz, position_out, velocity_out, number_density, pressure, i)
     return collisions
 
 

@@ -12,15 +12,16 @@ The phases name the parts of the step whose time ``bench`` reports.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
 from ..kinds import FLUID
 from ..neighbours import is_fixed_at
 from ..operators.gradient import GRADIENT_FORMS, WALL_RENORMALISED
-from ..physics.pressure_gradient import correct_at, correct_renormalised_at
+from ..physics.pressure_gradient import correct_at, correct_renormalised_at, correct_surface_at
 from ..physics.wall_pressure import wall_pressure_from_fluid_at
 from .declare import STEP_NAMES, STEP_SOURCES, ParticlePass, ParticleSet, neighbourhood_of
-from .passes import collide_and_compress_at, predict_at
+from .passes import collide_and_compress_at, collide_and_compress_surface_at, predict_at
 
 PHASES = ("neighbours", "viscosity", "predict", "collision_density", "pressure_gradient")
 
@@ -62,23 +63,35 @@ PREDICT = ParticlePass("predict", predict_at, "mobile", renames=INTO_WORK, keep=
 COLLIDE_AND_COMPRESS = ParticlePass("collide_and_compress", collide_and_compress_at, "listed",
                                     renames=INTO_WORK, reduce=("sum",), keep=KEPT,
                                     swap=("position", "velocity"))
+# The walls by their surfaces (``physics.wall_surface``): the same passes' names, so that what
+# observes a pass (``analysis.wall_loads``) finds it.
+COLLIDE_AND_COMPRESS_SURFACE = ParticlePass(
+    COLLIDE_AND_COMPRESS.name, collide_and_compress_surface_at, "listed", renames=INTO_WORK,
+    reduce=("sum",), keep=KEPT, swap=("position", "velocity"))
 WALL_PRESSURE = ParticlePass("wall_pressure", wall_pressure_from_fluid_at, "listed_walls")
 CORRECT = ParticlePass("correct", correct_at, "fluid", renames=INTO_WORK, keep=KEPT,
                        swap=("position", "velocity"))
 CORRECT_RENORMALISED = ParticlePass("correct", correct_renormalised_at, "fluid",
                                     renames=INTO_WORK, keep=KEPT, swap=("position", "velocity"))
+CORRECT_SURFACE = ParticlePass("correct", correct_surface_at, "fluid", renames=INTO_WORK,
+                               keep=KEPT, swap=("position", "velocity"))
 
 
-def step_passes(law, boundaries, forces, model) -> tuple:
+def step_passes(law, boundaries, forces, model, surfaces=None) -> tuple:
     """The step: (phase, pass, owner) in order; the owner (the law, a force such as the bed's
-    friction, a boundary or None for the step's own) supplies the pass's constants and
-    fields. The fluid ``model`` chooses the wall rules' passes."""
+    friction, a boundary, the walls' surfaces or None for the step's own) supplies the pass's
+    constants and fields. The fluid ``model`` chooses the wall rules' passes; with the walls'
+    ``surfaces`` (``boundaries.wall_surfaces``) the density and the pressure gradient take
+    the walls by their surface."""
     walls = (("collision_density", WALL_PRESSURE, None),) \
-        if model.wall_particle_pressure == "fluid" else ()
+        if model.wall_particle_pressure == "fluid" and surfaces is None else ()
     correct = CORRECT_RENORMALISED if model.wall_gradient == WALL_RENORMALISED else CORRECT
+    density = (("collision_density", COLLIDE_AND_COMPRESS, None),) if surfaces is None else \
+        (("collision_density", COLLIDE_AND_COMPRESS_SURFACE, surfaces),)
+    gradient = (("pressure_gradient", correct, None),) if surfaces is None else \
+        (("pressure_gradient", CORRECT_SURFACE, surfaces),)
     return (tuple(("viscosity", p, owner) for owner in (law, *forces) for p in owner.passes)
-            + (("predict", PREDICT, None), ("collision_density", COLLIDE_AND_COMPRESS, None))
-            + walls + (("pressure_gradient", correct, None),)
+            + (("predict", PREDICT, None),) + density + walls + gradient
             + tuple(("neighbours", p, b) for b in boundaries for p in b.passes))
 
 
@@ -101,10 +114,12 @@ class StepPlan:
     constant or a field of its owner; a constant may not shadow a step name."""
 
     def __init__(self, rheology, boundaries, kernel, domain, model, cutoff: float,
-                 forces=()):
-        self.passes = step_passes(rheology, boundaries, forces, model)
+                 forces=(), surfaces=None):
+        self.passes = step_passes(rheology, boundaries, forces, model, surfaces)
         self.forces = tuple(forces)
-        self.owners = (rheology, *forces, *boundaries)
+        self.boundaries = tuple(boundaries)
+        self.surfaces = surfaces
+        self.owners = (rheology, *forces, *boundaries) + ((surfaces,) if surfaces else ())
         self.sets = particle_sets(self.owners, self.passes)
         self.constants = {None: {}}
         for owner in self.owners:
@@ -124,7 +139,7 @@ class StepPlan:
         """The plan of a stepper made of ``parts``, with its own law and boundaries (the
         objects the stepper holds)."""
         return cls(rheology, boundaries, parts.kernel, parts.domain, parts.model, cutoff,
-                   parts.forces)
+                   parts.forces, parts.surfaces)
 
     def _check(self) -> None:
         names = [s.name for s, _ in self.sets]
@@ -175,7 +190,10 @@ class StepPlan:
             renamed = {name: parameter for parameter, name in step_pass.renames}
             for argument in step_pass.args:
                 if argument in self.constants[owner]:
-                    source = f"{who} constant = {self.constants[owner][argument]!r}"
+                    value = self.constants[owner][argument]
+                    shown_value = f"an array of shape {value.shape}" if hasattr(value, "shape") \
+                        else repr(value)
+                    source = f"{who} constant = {shown_value}"
                 elif argument in fields:
                     source = f"{who} field"
                 elif argument in self._fixed:
@@ -186,10 +204,23 @@ class StepPlan:
                 rows.append((phase, step_pass.name, step_pass.over, shown, source))
         return rows
 
+    def move_arrays(self, move) -> None:
+        """Replace every array constant of the owners by ``move(array)`` (the device's copy,
+        made once rather than at every launch)."""
+        for constants in self.constants.values():
+            for name, value in constants.items():
+                if isinstance(value, np.ndarray):
+                    constants[name] = move(value)
+
+    @property
+    def density_pass(self) -> tuple:
+        """(pass, owner) of the step's collisions, number density and pressure."""
+        return next((p, o) for _, p, o in self.passes if p.name == COLLIDE_AND_COMPRESS.name)
+
     def finish(self, results: dict, time: float, dt: float, max_id) -> list:
         """Give the law, each force and each boundary what their passes reduced; returns the
         boundaries' changes."""
-        rheology, boundaries = self.owners[0], self.owners[1 + len(self.forces):]
+        rheology, boundaries = self.owners[0], self.boundaries
         for owner in (rheology, *self.forces):
             owner.after_step(results.get(owner, {}))
         return [b.after_step(results.get(b, {}), time, dt, max_id) for b in boundaries]

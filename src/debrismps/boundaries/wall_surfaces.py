@@ -1,0 +1,44 @@
+"""The walls by their surfaces (``[numerics] wall_model = "surface"``): the plug-in that gives
+the step's density and pressure passes the walls' shapes (``physics.wall_surface``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..geometry.shapes import shape_table
+from ..geometry.tank import TIE
+from ..kinds import Kind
+from ..operators.kernel import lattice_offsets
+from ..step.declare import PlugIn
+
+
+class WallSurfaces(PlugIn):
+    """The shapes of the walls (``geometry.shapes``), each with the index of its named wall
+    (``ParticleState.wall``), and the lattice's offsets within re, the virtual wall points."""
+
+    def __init__(self, shapes, walls):
+        self.shapes = tuple(shapes)
+        self.walls = tuple(int(w) for w in walls)
+        self.code, self.parameters = shape_table(self.shapes)
+
+    def clearance(self, state, d0: float) -> np.ndarray:
+        """Which particles may stay: all but the fluid nearer than d0/2 to a surface. A
+        lattice point next to a surface that crosses the lattice may lie anywhere in (0, d0)
+        in front of it, where the virtual wall points would press it from the first step;
+        the first fluid layer of a wall along the lattice lies d0/2 in front of it and stays."""
+        fluid = np.flatnonzero(state.kind == Kind.FLUID)
+        distance = np.min([s.distance(state.position[fluid])[0] for s in self.shapes], axis=0)
+        keep = np.ones(state.size, dtype=bool)
+        keep[fluid[distance < (0.5 - TIE) * d0]] = False
+        return keep
+
+    def constants(self, kernel, domain, cutoff: float) -> dict:
+        offsets = lattice_offsets(math.ceil(kernel.re / kernel.d0) + 1) * kernel.d0
+        within = np.linalg.norm(offsets, axis=1) < kernel.re
+        return {"surface_code": self.code, "surface_parameters": self.parameters,
+                "surface_offsets": np.ascontiguousarray(offsets[within])}
+
+    def after_step(self, results: dict) -> None:
+        """Nothing to keep: the surfaces do not change."""

@@ -1,0 +1,189 @@
+"""Walls by their surface (``[numerics] wall_model = "surface"``): what the walls give a fluid
+particle's number density, pressure gradient and collisions, from the signed distance and
+normal of their surfaces (``surface_distance``, the shapes of ``geometry.shapes``) instead of from the wall
+particles on the lattice.
+
+A wall particle on the lattice under a surface that crosses it stands on a staircase, and a
+fluid particle sees its number density, its push and its collisions jump from step to step
+(docs/walls.md, "Walls that cross the lattice"). Here particle i sees instead a lattice of
+virtual wall points that moves with it: the points x_i + r_k, r_k the lattice's offsets
+within re, each counted with the fraction phi_k = clamp(1/2 - d_k/d0, 0, 1) of its cell that
+lies behind the walls (d_k the least signed distance of the walls' surfaces at the point;
+exact for a cell cut by a plane along the lattice). Under a plane the sums are then a smooth
+function of the particle's distance alone, whatever the plane's angle; where a flat wall lies
+along the lattice and i sits on the lattice, they are the wall particles' sums exactly; at a
+corner the points behind either wall count once.
+
+* number density: n_i = sum over the fluid neighbours of w_ij + sum_k phi_k w(|r_k|);
+* pressure gradient: each point pushes along the normal n of the wall, r_k -> P r_k =
+  (r_k . n) n as a wall particle does (``wall_pressure = "normal"``); next to two walls
+  (along an edge) or three (in a corner) along the span of their normals, P the projection
+  on the normals of the walls within reach of i, so that nothing is pushed along a wall and
+  the points' sum balances the fluid's where the neighbourhood is complete. The pressure
+  there is the fluid's at i continued into the wall with the hydrostatic term along that
+  span, p_k = max(p_i + rho g . P r_k, 0) (Adami, Hu & Adams 2012, along the
+  normal only: along a bed the body force's part down the slope is not held by a pressure;
+  floored at 0 as the equation of state is). The gradient along the walls, which the
+  projection cuts by the points' share of the moment, is solved with
+  M = I - (Ds/n0) sum_k phi_k t_k (x) t_k w_k/|r_k|^2, t_k = r_k - P r_k
+  (``operators.gradient.renormalised``): a pressure linear along the wall has its gradient
+  back, and a hydrostatic one is exact next to a wall of any angle, along its edges and in
+  its corners;
+* collisions: with each wall whose surface lies nearer than the collision distance less
+  d0/2 (where a wall particle of the first layer would be within the collision distance),
+  along its normal and only while i approaches it (``collision.wall_collision_impulse``).
+
+The wall particles stay: the law's, the viscous and the bed's terms take them as before.
+"""
+
+import math
+
+from numba import njit
+
+from ..fastmath import FAST_MATH
+from ..operators.gradient import moment_added
+from ..operators.kernel import weight
+from .collision import wall_collision_impulse
+
+PLANE = 0  # parameters: a point of the plane, its unit normal
+PARABOLOID = 1  # parameters: the vertex, the radius of curvature
+PARAMETERS = 8
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def surface_distance(code, parameters, w, x, y, z):
+    """(d, n) of shape w (``code[w]``, ``parameters[w]``) at the point (x, y, z)."""
+    p = parameters
+    if code[w] == PLANE:
+        nx = p[w, 3]
+        ny = p[w, 4]
+        nz = p[w, 5]
+        return (x - p[w, 0]) * nx + (y - p[w, 1]) * ny + (z - p[w, 2]) * nz, nx, ny, nz
+    dx = x - p[w, 0]
+    dy = y - p[w, 1]
+    slope_x = dx / p[w, 3]
+    slope_y = dy / p[w, 3]
+    stretch = math.sqrt(1.0 + slope_x * slope_x + slope_y * slope_y)
+    height = (dx * dx + dy * dy) / (2.0 * p[w, 3])
+    return ((z - p[w, 2] - height) / stretch, -slope_x / stretch, -slope_y / stretch,
+            1.0 / stretch)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def nearest_surface(code, parameters, x, y, z):
+    """(d, n) of the wall whose surface is nearest in front of (or deepest behind) (x, y, z):
+    the least of the walls' signed distances, and that wall's normal there."""
+    d, nx, ny, nz = surface_distance(code, parameters, 0, x, y, z)
+    for w in range(1, code.shape[0]):
+        dw, ax, ay, az = surface_distance(code, parameters, w, x, y, z)
+        if dw < d:
+            d = dw
+            nx = ax
+            ny = ay
+            nz = az
+    return d, nx, ny, nz
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _orthogonal_part(vx, vy, vz, ux, uy, uz, wx, wy, wz):
+    """v less its parts along the unit vectors u and w (either may be 0)."""
+    a = vx * ux + vy * uy + vz * uz
+    b = vx * wx + vy * wy + vz * wz
+    return vx - a * ux - b * wx, vy - a * uy - b * wy, vz - a * uz - b * wz
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def normals_within(code, parameters, reach, x, y, z):
+    """(u, v, w): an orthonormal basis (each vector or 0) of the span of the normals of the
+    walls whose surfaces lie nearer than ``reach`` to (x, y, z): one wall's normal, two
+    along an edge, three (the whole space) in a corner."""
+    ux = uy = uz = vx = vy = vz = wx = wy = wz = 0.0
+    for k in range(code.shape[0]):
+        dk, nx, ny, nz = surface_distance(code, parameters, k, x, y, z)
+        if dk < reach:
+            ox, oy, oz = _orthogonal_part(nx, ny, nz, ux, uy, uz, vx, vy, vz)
+            length = math.sqrt(ox * ox + oy * oy + oz * oz)
+            if length > 1e-6:
+                ox /= length
+                oy /= length
+                oz /= length
+                if ux == 0.0 and uy == 0.0 and uz == 0.0:
+                    ux, uy, uz = ox, oy, oz
+                elif vx == 0.0 and vy == 0.0 and vz == 0.0:
+                    vx, vy, vz = ox, oy, oz
+                else:
+                    wx, wy, wz = ox, oy, oz
+    return ux, uy, uz, vx, vy, vz, wx, wy, wz
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def virtual_wall_sums(position, code, parameters, offsets, d0, re, body_force, density,
+                      pressure_i, shift, gradient, i):
+    """The virtual wall points' sums at particle i: (sum phi w, then, with ``gradient``, the
+    points' part of the gradient sum, sum phi f (p_k + shift) P r with f = w/|r|^2, P the
+    projection on the normals of the walls within reach of i (``normals_within``) and
+    p_k = max(p_i + rho g . P r, 0) (``pressure_i`` = p_i, ``shift`` = -p_ref of the
+    gradient's form), and the six components t00, t01, t02, t11, t12, t22 of the moment
+    sum phi f t (x) t, t = r - P r); zeros beyond the walls' reach."""
+    x = position[i, 0]
+    y = position[i, 1]
+    z = position[i, 2]
+    zs = 0.0
+    cx = cy = cz = 0.0
+    t00 = t01 = t02 = t11 = t12 = t22 = 0.0
+    reach = re + 0.5 * d0  # no point within re of i lies behind a wall farther than this
+    nearest, _, _, _ = nearest_surface(code, parameters, x, y, z)
+    if nearest < reach:
+        ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, reach, x, y, z)
+        for k in range(offsets.shape[0]):
+            ox = offsets[k, 0]
+            oy = offsets[k, 1]
+            oz = offsets[k, 2]
+            d, _, _, _ = nearest_surface(code, parameters, x + ox, y + oy, z + oz)
+            phi = min(max(0.5 - d / d0, 0.0), 1.0)
+            r2 = ox * ox + oy * oy + oz * oz
+            w = phi * weight(math.sqrt(r2), re)
+            zs += w
+            if gradient:
+                f = w / r2
+                tx, ty, tz = _orthogonal_part(ox, oy, oz, ux, uy, uz, vx, vy, vz)
+                tx, ty, tz = _orthogonal_part(tx, ty, tz, wx, wy, wz, 0.0, 0.0, 0.0)
+                px = ox - tx
+                py = oy - ty
+                pz = oz - tz
+                lift = density * (body_force[0] * px + body_force[1] * py + body_force[2] * pz)
+                pushed = f * (max(pressure_i + lift, 0.0) + shift)
+                cx += pushed * px
+                cy += pushed * py
+                cz += pushed * pz
+                t00, t01, t02, t11, t12, t22 = moment_added(t00, t01, t02, t11, t12, t22, f, tx,
+                                                            ty, tz)
+    return zs, cx, cy, cz, t00, t01, t02, t11, t12, t22
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def collision_reach(limit2, d0):
+    """How near a surface a fluid particle collides with it: where a wall particle of the
+    first layer, d0/2 behind the surface, would be within the collision distance."""
+    return math.sqrt(limit2) - 0.5 * d0
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def surface_collisions(position, velocity, code, parameters, reach, restitution, only, i):
+    """Velocity change of fluid particle i from the walls whose surfaces lie nearer than
+    ``reach`` (wall ``only``'s alone where it is not -1), each along its normal while i
+    approaches it; and how many acted."""
+    cx = cy = cz = 0.0
+    collisions = 0
+    for w in range(code.shape[0]):
+        d, nx, ny, nz = surface_distance(code, parameters, w, position[i, 0], position[i, 1],
+                                         position[i, 2])
+        if d < reach and (only < 0 or w == only):
+            ex, ey, ez = wall_collision_impulse(velocity[i, 0], velocity[i, 1], velocity[i, 2],
+                                                nx, ny, nz, restitution)
+            if ex != 0.0 or ey != 0.0 or ez != 0.0:
+                collisions += 1
+            cx += ex
+            cy += ey
+            cz += ez
+    return cx, cy, cz, collisions

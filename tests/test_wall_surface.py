@@ -1,0 +1,172 @@
+"""The walls by their surface (``physics.wall_surface``, ``[numerics] wall_model = "surface"``):
+the virtual wall points against the wall particles they stand for, their sums under a plane
+that crosses the lattice, the pressure gradient of still water in a closed tank (every
+layer, every wall, the edges and corners), the collisions with a surface, and the fluid kept
+clear of a surface that crosses the lattice."""
+
+import math
+
+import numpy as np
+import pytest
+
+from debrismps.backends.assemble import assemble, build_surfaces
+from debrismps.backends import make_stepper
+from debrismps.case import CaseError, parse_case
+from debrismps.geometry.shapes import HalfSpace, Paraboloid, shape_table
+from debrismps.kinds import Kind
+from debrismps.operators.kernel import KernelConstants, lattice_offsets
+from debrismps.physics.wall_surface import surface_collisions, virtual_wall_sums
+from debrismps.validation.common import example_case
+
+D0 = 0.01
+KERNEL = KernelConstants.for_lattice(D0, 2.4)
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+def offsets() -> np.ndarray:
+    found = lattice_offsets(4) * D0
+    return np.ascontiguousarray(found[np.linalg.norm(found, axis=1) < KERNEL.re])
+
+
+def number_density_of_walls(shapes, point) -> float:
+    code, parameters = shape_table(shapes)
+    return virtual_wall_sums(np.array([point], dtype=np.float64), code, parameters, offsets(),
+                             D0, KERNEL.re, GRAVITY, 1000.0, 0.0, 0.0, False, 0)[0]
+
+
+@pytest.mark.parametrize("height", [0.5, 1.5, 2.5])
+def test_the_points_are_the_wall_particles_of_a_wall_along_the_lattice(height):
+    """A particle on the lattice over a bed along it: the virtual points' number density is
+    the wall particles' (the lattice's points behind the bed within re), to round-off."""
+    point = np.array([0.5, 0.5, height]) * D0
+    wall = sum(KERNEL.re / np.linalg.norm(o) - 1.0 for o in offsets() if point[2] + o[2] < 0)
+    found = number_density_of_walls([HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))], point)
+    assert found == pytest.approx(wall, rel=1e-12, abs=1e-12)
+
+
+def test_the_points_under_a_plane_across_the_lattice_depend_on_the_distance_alone():
+    """Under a plane turned against the lattice the sums are a function of the particle's
+    distance to it: the same at any point of a plane parallel to it (to round-off), as a
+    smooth wall's are; a staircase of wall particles gives none such."""
+    normal = np.array([1.0, 2.0, 3.0]) / math.sqrt(14.0)
+    shapes = [HalfSpace((0.0, 0.0, 0.0), tuple(normal))]
+    rng = np.random.default_rng(3)
+    for distance in (0.3, 0.5, 1.0, 1.7):
+        found = []
+        for _ in range(6):
+            along = rng.normal(size=3) * D0 * 7.3
+            along -= (along @ normal) * normal
+            found.append(number_density_of_walls(shapes, distance * D0 * normal + along))
+        assert np.ptp(found) <= 1e-12 * max(found)
+        assert found[0] > 0.0
+    assert number_density_of_walls(shapes, (KERNEL.re / D0 + 0.5) * D0 * normal) == 0.0
+
+
+def closed_tank_stepper():
+    case = example_case("closed_tank", {"numerics": {"wall_model": "surface"}})
+    return case, make_stepper(case)
+
+
+def test_still_water_in_a_closed_tank_is_held_exactly():
+    """The pressure gradient of still water, p = rho g (H - z) on the lattice, with the walls
+    by their surface: every fluid particle more than 2 d0 below the surface (every layer,
+    next to every wall, along the edges and in the corners) is held against gravity to
+    1e-9 g (round-off; the free surface's particles, whose neighbourhood is cut, are not
+    judged). The hydrostatic continuation, the projection on the span of the walls' normals
+    and the moment along the walls are each needed for this: without any of them the
+    particles next to a wall or an edge are off by 1 to 60 m/s^2."""
+    case, stepper = closed_tank_stepper()
+    s = stepper.state
+    fluid = s.kind == Kind.FLUID
+    d0 = case.particles.d0
+    top = s.position[fluid, 2].max() + 0.5 * d0
+    s.pressure[:] = 0.0
+    s.pressure[fluid] = stepper.model.density * 9.81 * (top - s.position[fluid, 2])
+    s.velocity[:] = 0.0
+    stepper._dt = dt = 1e-6
+    (correct, owner), = [(p, o) for _, p, o in stepper.plan.passes if p.name == "correct"]
+    stepper._run(correct, owner)
+    residual = stepper.state.velocity[fluid] / dt + np.asarray(stepper.model.body_force)
+    below = s.position[fluid, 2] < top - 2.0 * d0
+    assert below.sum() > 1000
+    assert np.abs(residual[below]).max() <= 1e-9 * 9.81
+
+
+def test_a_particle_collides_with_a_surface_only_while_it_approaches():
+    """Nearer than the reach (0.4 d0 for collisions at 0.9 d0) and approaching, a particle
+    loses (1 + e)/2 of its velocity along the normal, as from a wall particle of the first
+    layer (``collision.wall_collision_impulse``); nothing along the wall, nothing from a
+    wall farther off, nothing while it leaves."""
+    code, parameters = shape_table([HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+                                    HalfSpace((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))])
+    position = np.array([[0.5, 0.5, 0.3]]) * D0
+    reach = 0.4 * D0
+    for w, expected in ((-1, (0.0, 0.0, 0.3)), (0, (0.0, 0.0, 0.3)), (1, (0.0, 0.0, 0.0))):
+        change = surface_collisions(position, np.array([[0.2, 0.0, -0.5]]), code, parameters,
+                                    reach, 0.2, w, 0)
+        assert change[:3] == pytest.approx(expected, abs=1e-15)
+    leaving = surface_collisions(position, np.array([[0.0, 0.0, 0.5]]), code, parameters,
+                                 reach, 0.2, -1, 0)
+    assert leaving == (0.0, 0.0, 0.0, 0)
+    far = surface_collisions(position * np.array([1.0, 1.0, 2.0]), np.array([[0.0, 0.0, -0.5]]),
+                             code, parameters, reach, 0.2, -1, 0)
+    assert far == (0.0, 0.0, 0.0, 0)
+
+
+def test_the_fluid_keeps_clear_of_a_surface_across_the_lattice():
+    """No fluid particle starts nearer than d0/2 to a surface (where the points would press
+    it from the first step); along the lattice none is dropped."""
+    inclined = example_case("closed_tank_inclined", {"numerics": {"wall_model": "surface"}})
+    parts = assemble(inclined)
+    surfaces = parts.surfaces
+    fluid = parts.state.position[parts.state.kind == Kind.FLUID]
+    nearest = np.min([s.distance(fluid)[0] for s in surfaces.shapes], axis=0)
+    assert nearest.min() >= 0.5 * inclined.particles.d0 * (1 - 1e-9)
+    particles = assemble(example_case("closed_tank_inclined"))
+    assert np.count_nonzero(particles.state.kind == Kind.FLUID) > len(fluid)
+    aligned = example_case("closed_tank")
+    assert np.count_nonzero(assemble(aligned).state.kind == Kind.FLUID) == np.count_nonzero(
+        assemble(example_case("closed_tank", {"numerics": {"wall_model": "surface"}}))
+        .state.kind == Kind.FLUID)
+
+
+def test_every_geometry_gives_its_walls_shapes():
+    """The surfaces of a tank, a flume and a channel are the planes of their walls: the
+    signed distance of each wall particle to its own wall's surface lies in (-3 d0, 0]."""
+    for name in ("hydrostatic_tank", "flume_water", "poiseuille", "sliding_layer"):
+        case = example_case(name, {"numerics": {"wall_model": "surface"}})
+        parts = assemble(case)
+        surfaces = build_surfaces(case)
+        s = parts.state
+        d0 = case.particles.d0
+        for shape, wall in zip(surfaces.shapes, surfaces.walls):
+            mine = s.wall == wall
+            assert mine.any(), (name, wall)
+            distance = shape.distance(s.position[mine])[0]
+            assert distance.max() <= 1e-9 * d0 and distance.min() > -3.0 * d0, (name, wall)
+
+
+def test_the_paraboloid_is_one_formula_for_the_builder_and_the_step():
+    bowl = Paraboloid((0.1, -0.2, 0.05), 0.4)
+    points = np.random.default_rng(5).uniform(-0.3, 0.3, size=(50, 3))
+    d, n = bowl.distance(points)
+    x = points - np.array(bowl.vertex)
+    stretch = np.sqrt(1.0 + (x[:, 0] ** 2 + x[:, 1] ** 2) / bowl.radius ** 2)
+    assert d == pytest.approx((x[:, 2] - (x[:, 0] ** 2 + x[:, 1] ** 2) / 0.8) / stretch,
+                              rel=1e-12, abs=1e-15)
+    assert np.linalg.norm(n, axis=1) == pytest.approx(np.ones(50), rel=1e-12)
+
+
+def test_a_wall_model_that_does_not_exist_is_refused():
+    case = example_case("closed_tank")
+    raw = case.model_dump(mode="json")
+    raw["numerics"]["wall_model"] = "mesh"
+    with pytest.raises(CaseError, match="wall_model"):
+        parse_case(raw)
+
+
+def test_a_wall_particle_rule_with_the_surface_model_is_refused():
+    raw = example_case("closed_tank").model_dump(mode="json")
+    raw["numerics"].update(wall_model="surface", wall_pressure="renormalised")
+    with pytest.raises(CaseError, match="wall_pressure = 'renormalised'"):
+        parse_case(raw)
