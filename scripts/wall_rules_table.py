@@ -34,6 +34,8 @@ SWITCHES = {
         {"pressure_gradient": "sum", "wall_particle_pressure": "fluid",
          "wall_pressure": "renormalised"},
     "walls by their surface": {"wall_model": "surface"},
+    "walls by their surface, pressure gradient in pairs p_i + p_j":
+        {"wall_model": "surface", "pressure_gradient": "sum"},
     "default walls, collisions at 0.5 d0": {"collision_distance": 0.5},
     "textbook walls, collisions at 0.5 d0": {"wall_collision": "pair", "wall_pressure": "pair",
                                              "collision_distance": 0.5},
