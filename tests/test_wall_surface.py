@@ -170,3 +170,22 @@ def test_a_wall_particle_rule_with_the_surface_model_is_refused():
     raw["numerics"].update(wall_model="surface", wall_pressure="renormalised")
     with pytest.raises(CaseError, match="wall_pressure = 'renormalised'"):
         parse_case(raw)
+
+
+def test_the_loads_split_the_surface_collisions_among_the_walls():
+    """The loads take each wall's part of the collisions (``surface_collision_changes``):
+    over the walls they add up to the step's own change, particle by particle, at a corner
+    where two walls act at once."""
+    from debrismps.analysis.wall_loads import surface_collision_changes
+    code, parameters = shape_table([HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)),
+                                    HalfSpace((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))])
+    rng = np.random.default_rng(7)
+    position = rng.uniform(0.0, 0.6 * D0, size=(40, 3))
+    velocity = rng.normal(size=(40, 3))
+    rows = np.arange(40)
+    parts = [surface_collision_changes(position, velocity, rows, code, parameters, 0.4 * D0,
+                                       0.2, w) for w in (0, 1)]
+    whole = np.array([surface_collisions(position, velocity, code, parameters, 0.4 * D0, 0.2,
+                                         -1, i)[:3] for i in rows])
+    assert np.count_nonzero(np.any(parts[0] != 0, axis=1) & np.any(parts[1] != 0, axis=1)) > 0
+    np.testing.assert_allclose(parts[0] + parts[1], whole, rtol=0, atol=1e-15)

@@ -10,6 +10,7 @@ import numpy as np
 from ..geometry.shapes import shape_table
 from ..geometry.tank import TIE
 from ..kinds import Kind
+from ..physics.wall_surface import MOST_WALLS
 from ..operators.kernel import lattice_offsets
 from ..step.declare import PlugIn
 
@@ -20,6 +21,8 @@ class WallSurfaces(PlugIn):
 
     def __init__(self, shapes, walls):
         self.shapes = tuple(shapes)
+        if len(self.shapes) > MOST_WALLS:
+            raise ValueError(f"{len(self.shapes)} walls by their surface: at most {MOST_WALLS}")
         self.walls = tuple(int(w) for w in walls)
         self.code, self.parameters = shape_table(self.shapes)
 

@@ -69,19 +69,31 @@ def surface_distance(code, parameters, w, x, y, z):
             1.0 / stretch)
 
 
+MOST_WALLS = 63  # the walls within reach of a particle are the bits of one int64
+
+
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def nearest_surface(code, parameters, x, y, z):
-    """(d, n) of the wall whose surface is nearest in front of (or deepest behind) (x, y, z):
-    the least of the walls' signed distances, and that wall's normal there."""
-    d, nx, ny, nz = surface_distance(code, parameters, 0, x, y, z)
-    for w in range(1, code.shape[0]):
-        dw, ax, ay, az = surface_distance(code, parameters, w, x, y, z)
-        if dw < d:
-            d = dw
-            nx = ax
-            ny = ay
-            nz = az
-    return d, nx, ny, nz
+def walls_within(code, parameters, reach, x, y, z):
+    """The walls whose surfaces lie nearer than ``reach`` to (x, y, z), as the bits of an
+    integer (wall w: bit w)."""
+    within = 0
+    for w in range(code.shape[0]):
+        d, _, _, _ = surface_distance(code, parameters, w, x, y, z)
+        if d < reach:
+            within |= 1 << w
+    return within
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def least_distance(code, parameters, within, x, y, z):
+    """The least signed distance at (x, y, z) of the walls ``within`` (``walls_within``'s
+    bits); 1e300 where there are none (not math.inf: the fast-math flags assume none)."""
+    least = 1e300
+    for w in range(code.shape[0]):
+        if (within >> w) & 1:
+            d, _, _, _ = surface_distance(code, parameters, w, x, y, z)
+            least = min(least, d)
+    return least
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -93,14 +105,14 @@ def _orthogonal_part(vx, vy, vz, ux, uy, uz, wx, wy, wz):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def normals_within(code, parameters, reach, x, y, z):
-    """(u, v, w): an orthonormal basis (each vector or 0) of the span of the normals of the
-    walls whose surfaces lie nearer than ``reach`` to (x, y, z): one wall's normal, two
-    along an edge, three (the whole space) in a corner."""
+def normals_within(code, parameters, within, x, y, z):
+    """(u, v, w): an orthonormal basis (each vector or 0) of the span of the normals at
+    (x, y, z) of the walls ``within`` (``walls_within``'s bits): one wall's normal, two along
+    an edge, three (the whole space) in a corner."""
     ux = uy = uz = vx = vy = vz = wx = wy = wz = 0.0
     for k in range(code.shape[0]):
-        dk, nx, ny, nz = surface_distance(code, parameters, k, x, y, z)
-        if dk < reach:
+        _, nx, ny, nz = surface_distance(code, parameters, k, x, y, z)
+        if (within >> k) & 1:
             ox, oy, oz = _orthogonal_part(nx, ny, nz, ux, uy, uz, vx, vy, vz)
             length = math.sqrt(ox * ox + oy * oy + oz * oz)
             if length > 1e-6:
@@ -131,15 +143,16 @@ def virtual_wall_sums(position, code, parameters, offsets, d0, re, body_force, d
     zs = 0.0
     cx = cy = cz = 0.0
     t00 = t01 = t02 = t11 = t12 = t22 = 0.0
-    reach = re + 0.5 * d0  # no point within re of i lies behind a wall farther than this
-    nearest, _, _, _ = nearest_surface(code, parameters, x, y, z)
-    if nearest < reach:
-        ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, reach, x, y, z)
+    # no point within re of i lies behind a wall farther than re + d0/2: only the walls
+    # within that reach are asked at the points
+    within = walls_within(code, parameters, re + 0.5 * d0, x, y, z)
+    if within != 0:
+        ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, within, x, y, z)
         for k in range(offsets.shape[0]):
             ox = offsets[k, 0]
             oy = offsets[k, 1]
             oz = offsets[k, 2]
-            d, _, _, _ = nearest_surface(code, parameters, x + ox, y + oy, z + oz)
+            d = least_distance(code, parameters, within, x + ox, y + oy, z + oz)
             phi = min(max(0.5 - d / d0, 0.0), 1.0)
             r2 = ox * ox + oy * oy + oz * oz
             w = phi * weight(math.sqrt(r2), re)
