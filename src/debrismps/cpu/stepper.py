@@ -200,7 +200,8 @@ class ExplicitMPS:
         started = clock()
         self.counters.steps += 1
         self.counters.pair_visits += self.neighbour_list.pair_count * self.passes_per_step
-        self.counters.collisions += int(results[self.plan.density_pass[1]]["collide_and_compress"][0])
+        density_owner = self.plan.density_pass[1]
+        self.counters.collisions += int(results[density_owner]["collide_and_compress"][0])
         self.time += dt
         self.last_dt = dt
         changes = self.plan.finish(results, self.time, dt, lambda: self.state.id.max())

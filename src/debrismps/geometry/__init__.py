@@ -10,9 +10,9 @@ from ..kinds import Kind
 from ..state import ParticleState
 from .channel import CHANNEL_WALLS, build_channel
 from .flume import FLUME_WALLS, build_flume
-from .tank import TANK_WALLS, build_tank
 from .lattice import lattice_counts
 from .shapes import HalfSpace
+from .tank import TANK_WALLS, build_tank
 from .walls import build_walls
 
 
@@ -73,8 +73,8 @@ def wall_shapes(case: Case) -> tuple:
         return (bed, HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
                 HalfSpace((0.0, width, 0.0), (0.0, -1.0, 0.0)))
     nx, ny, _ = lattice_counts((g.length, g.width, g.height), d0)
-    sides = (None, None) if g.periodic_y else (
-        HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)), HalfSpace((0.0, ny * d0, 0.0), (0.0, -1.0, 0.0)))
+    sides = (None, None) if g.periodic_y else (HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
+                                               HalfSpace((0.0, ny * d0, 0.0), (0.0, -1.0, 0.0)))
     return (bed, HalfSpace((0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),
             HalfSpace((nx * d0, 0.0, 0.0), (-1.0, 0.0, 0.0)), *sides)
 
@@ -90,4 +90,5 @@ def wall_names(case: Case) -> tuple[str, ...]:
     return FLUME_WALLS if kind == "flume" else TANK_WALLS
 
 
-__all__ = ["build", "wall_names", "wall_shapes", "build_tank", "build_channel", "build_flume", "build_walls"]
+__all__ = ["build", "wall_names", "wall_shapes", "build_tank", "build_channel", "build_flume",
+           "build_walls"]

@@ -23,6 +23,7 @@ from numba import njit
 
 from ..physics.wall_surface import PARABOLOID, PARAMETERS, PLANE, surface_distance
 
+
 @njit(cache=True)
 def _distances(code, parameters, points):
     d = np.empty(len(points))

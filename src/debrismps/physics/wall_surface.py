@@ -1,7 +1,7 @@
 """Walls by their surface (``[numerics] wall_model = "surface"``): what the walls give a fluid
 particle's number density, pressure gradient and collisions, from the signed distance and
-normal of their surfaces (``surface_distance``, the shapes of ``geometry.shapes``) instead of from the wall
-particles on the lattice.
+normal of their surfaces (``surface_distance``, the shapes of ``geometry.shapes``) instead
+of from the wall particles on the lattice.
 
 A wall particle on the lattice under a surface that crosses it stands on a staircase, and a
 fluid particle sees its number density, its push and its collisions jump from step to step
@@ -21,10 +21,13 @@ corner the points behind either wall count once.
   on the normals of the walls within reach of i, so that nothing is pushed along a wall and
   the points' sum balances the fluid's where the neighbourhood is complete. The pressure
   there is the fluid's at i continued into the wall with the hydrostatic term along that
-  span, p_k = max(p_i + rho g . P r_k, 0) (Adami, Hu & Adams 2012, along the
-  normal only: along a bed the body force's part down the slope is not held by a pressure;
-  floored at 0 as the equation of state is). The gradient along the walls, which the
-  projection cuts by the points' share of the moment, is solved with
+  span, p_k = max(p~_i + rho g . P r_k, 0), p~_i the neighbours' pressures each carried to i
+  with the hydrostatic term (``operators.gradient.hydrostatic_estimate``; Adami, Hu & Adams
+  2012, along the normals only: along a bed the body force's part down the slope is not held
+  by a pressure; floored at 0 as the equation of state is). With p_i itself, a particle
+  whose own pressure is 0 next to a wall got no push back from it (docs/walls.md). The
+  gradient along the walls, which the projection cuts by the points' share of the moment, is
+  solved with
   M = I - (Ds/n0) sum_k phi_k t_k (x) t_k w_k/|r_k|^2, t_k = r_k - P r_k
   (``operators.gradient.renormalised``): a pressure linear along the wall has its gradient
   back, and a hydrostatic one is exact next to a wall of any angle, along its edges and in
