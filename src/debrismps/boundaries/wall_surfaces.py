@@ -42,6 +42,3 @@ class WallSurfaces(PlugIn):
         within = np.linalg.norm(offsets, axis=1) < kernel.re
         return {"surface_code": self.code, "surface_parameters": self.parameters,
                 "surface_offsets": np.ascontiguousarray(offsets[within])}
-
-    def after_step(self, results: dict) -> None:
-        """Nothing to keep: the surfaces do not change."""

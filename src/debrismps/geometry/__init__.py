@@ -65,13 +65,15 @@ def wall_shapes(case: Case) -> tuple:
     if g.type == "walls":
         return tuple(w.solid() for w in g.walls)
     bed = HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
-    if g.type in ("channel", "slope_layer"):
-        gap = lattice_counts((1.0, 1.0, g.gap), d0)[2] * d0 if g.type == "channel" else None
-        return (bed, HalfSpace((0.0, 0.0, gap), (0.0, 0.0, -1.0)) if gap else None)
+    if g.type == "slope_layer":
+        return (bed, None)
+    if g.type == "channel":
+        nz = lattice_counts((g.length, g.width, g.gap), d0)[2]
+        return (bed, HalfSpace((0.0, 0.0, nz * d0), (0.0, 0.0, -1.0)))
     if g.type == "flume":
-        width = lattice_counts((1.0, g.width, 1.0), d0)[1] * d0
+        ny = lattice_counts((g.length, g.width, g.side_wall_height), d0)[1]
         return (bed, HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
-                HalfSpace((0.0, width, 0.0), (0.0, -1.0, 0.0)))
+                HalfSpace((0.0, ny * d0, 0.0), (0.0, -1.0, 0.0)))
     nx, ny, _ = lattice_counts((g.length, g.width, g.height), d0)
     sides = (None, None) if g.periodic_y else (HalfSpace((0.0, 0.0, 0.0), (0.0, 1.0, 0.0)),
                                                HalfSpace((0.0, ny * d0, 0.0), (0.0, -1.0, 0.0)))

@@ -114,8 +114,8 @@ def normals_within(code, parameters, within, x, y, z):
     an edge, three (the whole space) in a corner."""
     ux = uy = uz = vx = vy = vz = wx = wy = wz = 0.0
     for k in range(code.shape[0]):
-        _, nx, ny, nz = surface_distance(code, parameters, k, x, y, z)
         if (within >> k) & 1:
+            _, nx, ny, nz = surface_distance(code, parameters, k, x, y, z)
             ox, oy, oz = _orthogonal_part(nx, ny, nz, ux, uy, uz, vx, vy, vz)
             length = math.sqrt(ox * ox + oy * oy + oz * oz)
             if length > 1e-6:
