@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from debrismps.bench import run_bench
 from debrismps.cli import main
 from debrismps.step.plan import PHASES
@@ -20,3 +22,23 @@ def test_the_bench_reports_each_phase_and_the_throughput(capsys):
 def test_a_negative_warmup_is_refused(capsys):
     assert main(["bench", "--warmup", "-1"]) == 2
     assert "--warmup -1" in capsys.readouterr().err
+
+
+def test_a_bed_law_is_benched_on_free_slip_walls(capsys):
+    # Every bed law a case file takes has its bench parameters; with one the dam break's walls
+    # are free-slip (a bed law acts on those) and the law's pass is in the step.
+    import typing
+
+    from debrismps.bench import BED_LAWS, bench_case
+    from debrismps.case import Bed
+    assert sorted(BED_LAWS) == sorted(typing.get_args(Bed.model_fields["law"].annotation))
+    for law in BED_LAWS:
+        case = bench_case("dam_break", 3000, bed=law)
+        assert case.bed.law == law and case.geometry.wall == "slip"
+    result = run_bench(particles=3000, steps=2, warmup=1, as_json=True, bed="voellmy")
+    capsys.readouterr()
+    assert result["bed"] == "voellmy" and result["particle_steps_per_s"] > 0
+    with pytest.raises(SystemExit) as stop:  # argparse's refusal of a choice: exit 2
+        main(["bench", "--bed", "sticky"])
+    assert stop.value.code == 2
+    assert "invalid choice: 'sticky'" in capsys.readouterr().err

@@ -8,6 +8,7 @@ import oracle
 import pytest
 
 from debrismps.kinds import Kind
+from debrismps.operators.laplacian import NOT_THE_LAWS
 from debrismps.rheology.dilatant import (SHEAR_RATE, STRESS, dilatant_viscosity,
                                          law_coefficients, stress_components)
 from debrismps.rheology.tsubaki import concentration_factor, stress_coefficient, tensor_coefficients
@@ -74,7 +75,9 @@ def test_shear_rate_pass_against_oracle(disordered, cap):
     # du_x/dz of a random velocity field next to walls, as the oracle's velocity gradient
     # gives it, limited to +-cap with every use counted, and the viscosity at that rate and the
     # particle's pressure (some of it negative: floored at 0) with a yield part; particles not
-    # targeted keep 0; the largest viscosity of a fluid particle is reduced.
+    # targeted keep 0, and the targeted walls' viscosity rows NOT_THE_LAWS (their fluid
+    # neighbours take their own against them); the largest viscosity of a fluid particle is
+    # reduced.
     from test_operators import kinds_and_normals, neighbourhood, velocity_next_to_walls
     position, domain, kernel, nl = disordered
     kind, normal = kinds_and_normals(position, nl)
@@ -82,7 +85,7 @@ def test_shear_rate_pass_against_oracle(disordered, cap):
     pressure = np.random.default_rng(3).normal(300.0, 400.0, len(position))
     targets = np.flatnonzero(kind != Kind.WALL_SLIP)
     rate = np.zeros(len(position))
-    viscosity = np.zeros(len(position))
+    viscosity = np.full(len(position), NOT_THE_LAWS)  # as the stepper allocates the field
     coefficients = law_coefficients(0.6673, 0.6, -0.8, -0.8, 1660.0, 1e-6, False, 0.3, 2.0)
     capped, largest = run_pass(SHEAR_RATE, {
         "neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
@@ -95,9 +98,10 @@ def test_shear_rate_pass_against_oracle(disordered, cap):
     assert np.abs(rate[targets] - expected[targets]).max() < 1e-10 * np.abs(exact).max()
     nu = viscosity_written_out(expected, pressure, 0.6673 * 0.6 / 1660.0, 1e-6,
                                0.6673 * -0.8, 0.3 / 1660.0, 2.0)
-    assert np.abs(viscosity[targets] - nu[targets]).max() < 1e-10 * nu[targets].max()
+    fluid = kind == Kind.FLUID
+    assert np.abs(viscosity[fluid] - nu[fluid]).max() < 1e-10 * nu[fluid].max()
     assert np.all(rate[kind == Kind.WALL_SLIP] == 0.0)
-    assert np.all(viscosity[kind == Kind.WALL_SLIP] == 0.0)
+    assert np.all(viscosity[~fluid] == NOT_THE_LAWS)
     assert capped == np.count_nonzero(np.abs(exact[targets]) > cap)
     assert largest == pytest.approx(nu[kind == Kind.FLUID].max(), rel=1e-10)
     assert np.any(pressure[targets] < 0)  # the floor was exercised
@@ -122,8 +126,9 @@ def test_acceleration_against_oracle(disordered, sign, shear):
     fluid = np.flatnonzero(kind == Kind.FLUID)
     out = np.zeros((n, 3))
     viscosity = rng.uniform(1e-4, 5e-2, n)  # any per-particle field: the pass reads it
+    field = np.where(kind == Kind.FLUID, viscosity, NOT_THE_LAWS)  # as the rate pass leaves it
     run_pass(STRESS, {"neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
-                      "velocity": velocity, "rate": rate, "viscosity": viscosity,
+                      "velocity": velocity, "rate": rate, "viscosity": field,
                       "coefficients": coefficients, "form_sign": sign,
                       "divergence_scale": (1 / 1660.0) * 3 / kernel.n0,
                       "laplacian_scale": 2.0 * 3 / (kernel.lam * kernel.n0),

@@ -11,6 +11,7 @@ import pytest
 from debrismps.case import CaseError, parse_case
 from debrismps.cpu.drivers import run_pass
 from debrismps.kinds import Kind
+from debrismps.operators.laplacian import NOT_THE_LAWS
 from debrismps.rheology.mu_of_i import MuOfI, mu_of_i_viscosity
 
 # Jop et al.'s glass beads, d = 2 mm, m = 1 s, at phi rho_s = 1470 kg/m^3.
@@ -90,7 +91,7 @@ def test_viscosity_pass_against_oracle(disordered, overburden):
     pressure = np.maximum(np.random.default_rng(4).uniform(-200.0, 800.0, len(position)), 0.0)
     law = MuOfI(**LAW, overburden=bool(overburden))
     fluid = np.flatnonzero(kind == Kind.FLUID)
-    viscosity = np.zeros(len(position))
+    viscosity = np.full(len(position), NOT_THE_LAWS)  # as the stepper allocates the field
     gravity = np.array([1.5, 0.0, -9.7])
     capped, largest = run_pass(law.viscosity_pass, {
         "neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
@@ -108,7 +109,7 @@ def test_viscosity_pass_against_oracle(disordered, overburden):
     expected = np.array([written_out(g, p, d=0.002) for g, p in
                          zip(rate[fluid], felt[fluid])]) / 1470.0
     assert np.abs(viscosity[fluid] - expected).max() <= 1e-10 * expected.max()
-    assert np.all(viscosity[kind != Kind.FLUID] == 0.0)
+    assert np.all(viscosity[kind != Kind.FLUID] == NOT_THE_LAWS)
     assert capped == 0 and largest == pytest.approx(expected.max(), rel=1e-12)
     at_surface = fluid[pressure[fluid] == 0.0]
     assert len(at_surface) > 10  # the rule for p = 0 was exercised
@@ -175,12 +176,13 @@ def test_the_collapse_is_over_when_the_front_stands_still():
     # per 0.1 s): the first record from which it advances less than d0 in 0.1 s,
     # 0.5 (0.3 - t) + 0.02 (t - 0.2) < 0.005, is the first after t = 0.29375; one that still
     # runs at the end of the record never stops
-    from debrismps.validation.granular_collapse import lube_runout, stopped_at
+    from debrismps.validation.collapse import settled_at
+    from debrismps.validation.granular_collapse import STILL, lube_runout
     t = np.arange(0.0, 0.8, 0.005)
     front = np.where(t < 0.3, 0.1 + 0.5 * t, 0.25 + 0.02 * (t - 0.3))
     energy = np.exp(-((t - 0.1) / 0.1) ** 2)
-    k = stopped_at(t, front, energy, 0.005)
+    k = settled_at(t, front, energy, 0.005, STILL)
     assert t[k - 1] < 0.29375 < t[k]
-    assert stopped_at(t, 0.1 + 0.5 * t, energy, 0.005) is None
+    assert settled_at(t, 0.1 + 0.5 * t, energy, 0.005, STILL) is None
     assert lube_runout(1.0) == pytest.approx(1.2) and lube_runout(4.0) == pytest.approx(
         1.9 * 4.0 ** (2.0 / 3.0))

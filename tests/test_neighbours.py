@@ -31,31 +31,36 @@ def test_matches_brute_force(periodic, size):
     assert lists_as_sets(nl) == neighbour_sets(position, domain.period, cutoff)
 
 
-def test_slip_walls_come_last():
-    # Built with the kinds, every list holds the same pairs with the free-slip wall
-    # particles at its end, each group in search order; the kernels rely on it.
+def test_walls_come_last():
+    # Built with the kinds, every list holds the same pairs in three groups, each in search
+    # order: the moving particles (fluid and inlets), the no-slip walls, the free-slip walls;
+    # the kernels rely on it.
     from debrismps.kinds import Kind
-    from debrismps.operators.wall_rules import slip_neighbours_from
+    from debrismps.operators.wall_rules import noslip_neighbours_from, slip_neighbours_from
     rng = np.random.default_rng(6)
     position = rng.uniform(0, 0.1, (600, 3))
     domain = Domain((0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (True, False, False))
     kind = np.where(position[:, 1] < 0.03, Kind.WALL_SLIP, Kind.FLUID).astype(np.int8)
     kind[position[:, 2] < 0.02] = Kind.WALL_NOSLIP
+    kind[position[:, 0] > 0.09] = Kind.INLET
     nl = NeighbourList(domain, re=0.02, skin=0.002)
     nl.build(position)
     plain = [nl.neighbours[nl.start[i]:nl.start[i + 1]].tolist() for i in range(600)]
     nl.build(position, kind=kind)
-    tails = 0
+    groups = np.zeros(3, dtype=np.int64)
     for i in range(600):
         first, last = nl.start[i], nl.start[i + 1]
         listed = nl.neighbours[first:last].tolist()
         split = slip_neighbours_from(kind, nl.neighbours, first, last)
-        assert listed == ([j for j in plain[i] if kind[j] != Kind.WALL_SLIP]
+        noslip = noslip_neighbours_from(kind, nl.neighbours, first, split)
+        assert listed == ([j for j in plain[i] if kind[j] in (Kind.FLUID, Kind.INLET)]
+                          + [j for j in plain[i] if kind[j] == Kind.WALL_NOSLIP]
                           + [j for j in plain[i] if kind[j] == Kind.WALL_SLIP])
+        assert all(kind[j] in (Kind.FLUID, Kind.INLET) for j in listed[:noslip - first])
+        assert all(kind[j] == Kind.WALL_NOSLIP for j in listed[noslip - first:split - first])
         assert all(kind[j] == Kind.WALL_SLIP for j in listed[split - first:])
-        assert all(kind[j] != Kind.WALL_SLIP for j in listed[:split - first])
-        tails += last - split
-    assert 0 < tails < nl.pair_count  # both groups present
+        groups += (noslip - first, split - noslip, last - split)
+    assert np.all(groups > 0)  # every group present
 
 
 def _fluid_inlets_and_walls(n, seed):

@@ -11,6 +11,7 @@ from scipy.integrate import quad
 
 from debrismps.case import CaseError, parse_case
 from debrismps.kinds import Kind
+from debrismps.operators.laplacian import NOT_THE_LAWS
 from debrismps.rheology.generalized_newtonian import VARIABLE_VISCOUS
 from debrismps.rheology.herschel_bulkley import HerschelBulkley, uniform_flow_velocity
 from debrismps.rheology.viscoplastic import viscoplastic_viscosity
@@ -64,7 +65,7 @@ def test_viscosity_pass_against_oracle(disordered):
     velocity = velocity_next_to_walls(kind, 3, scale=0.05)
     law = HerschelBulkley(**{**LAW, "flow_index": 0.5})
     fluid = np.flatnonzero(kind == Kind.FLUID)
-    viscosity = np.zeros(len(position))
+    viscosity = np.full(len(position), NOT_THE_LAWS)  # as the stepper allocates the field
     capped, largest = run_pass(law.viscosity_pass, {
         "neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
         "velocity": velocity, "viscosity": viscosity,
@@ -75,7 +76,7 @@ def test_viscosity_pass_against_oracle(disordered):
                               kernel.n0, listed)
     expected = np.array([law.viscosity_at(g) for g in rate[fluid]])
     assert np.abs(viscosity[fluid] / expected - 1.0).max() < 1e-10
-    assert np.all(viscosity[kind != Kind.FLUID] == 0.0)
+    assert np.all(viscosity[kind != Kind.FLUID] == NOT_THE_LAWS)
     assert capped == 0 and largest == pytest.approx(expected.max(), rel=1e-12)
     assert np.ptp(rate[fluid]) > 0.5 * rate[fluid].mean()  # the rates differ: a real test
 
@@ -83,7 +84,8 @@ def test_viscosity_pass_against_oracle(disordered):
 @pytest.mark.parametrize("mean", ["harmonic", "arithmetic"])
 def test_variable_viscous_pass_against_oracle(disordered, mean):
     # Viscosities over two decades (a yield surface): the pair mean the law chooses (harmonic
-    # for the viscoplastic laws, arithmetic for mu(I)), walls with the fluid particle's own;
+    # for the viscoplastic laws, arithmetic for mu(I)), walls with the fluid particle's own
+    # (their rows hold NOT_THE_LAWS, as the stepper fills them; the oracle asks the kind);
     # 1e-10 relative.
     from test_operators import kinds_and_normals, neighbourhood, velocity_next_to_walls
     position, domain, kernel, nl = disordered
@@ -91,11 +93,13 @@ def test_variable_viscous_pass_against_oracle(disordered, mean):
     velocity = velocity_next_to_walls(kind, 5)
     viscosity = 10.0 ** np.random.default_rng(6).uniform(-3, -1, size=len(position))
     fluid = np.flatnonzero(kind == Kind.FLUID)
+    field = np.full(len(position), NOT_THE_LAWS)
+    field[fluid] = viscosity[fluid]
     out = np.zeros_like(velocity)
     scale = 2.0 * 3 / (kernel.lam * kernel.n0)
     run_pass(VARIABLE_VISCOUS, {
         "neighbourhood": neighbourhood(position, domain, kernel, nl, kind, normal),
-        "velocity": velocity, "viscosity": viscosity, "laplacian_scale": scale,
+        "velocity": velocity, "viscosity": field, "laplacian_scale": scale,
         "arithmetic_pair_mean": int(mean == "arithmetic"),
         "acceleration": out}, fluid)
     expected = oracle.variable_viscous_acceleration(position, velocity, kind, normal,
@@ -227,3 +231,24 @@ def test_zeta_from_its_turbulent_and_dispersive_terms():
 def test_bad_quadratic_sources_are_refused_naming_the_key(values, named):
     with pytest.raises(CaseError, match=named):
         parse_case({**CHANNEL, "rheology": {"law": "quadratic", **values}})
+
+
+def test_pashias_slump_and_the_axis_height():
+    # Pashias et al.'s s/H = 1 - 2 tau' (1 - ln 2 tau'): 0.478 at tau' = 0.1 (their worked
+    # value), 0.234 at 0.2, 0 as 2 tau' -> 1; outside 0 < tau' < 0.5 the model does not hold.
+    # The slump's column at t = 0 stands H high on its axis.
+    from debrismps.geometry import build
+    from debrismps.validation.common import example_case
+    from debrismps.validation.slump import axis_height, pashias_slump
+    assert pashias_slump(0.1) == pytest.approx(0.4781, abs=1e-4)
+    assert pashias_slump(0.2) == pytest.approx(1 - 0.4 * (1 - math.log(0.4)), rel=1e-12)
+    assert pashias_slump(0.4999) == pytest.approx(0.0, abs=1e-6)
+    for bad in (0.0, 0.5, -0.1):
+        with pytest.raises(ValueError, match="0 < tau' < 0.5"):
+            pashias_slump(bad)
+    case = example_case("slump_bingham")
+    state = build(case)[0]
+    height = case.geometry.fluid_upper[2]
+    assert axis_height(state.position, state.kind, (0.0, 0.0), case.particles.d0) == \
+        pytest.approx(height, abs=1e-12)
+    assert case.rheology.yield_stress == pytest.approx(0.1 * 1000.0 * 9.81 * height)

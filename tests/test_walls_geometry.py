@@ -80,13 +80,14 @@ def test_paraboloid_distance_is_the_exact_distance_to_first_order():
     assert np.max(np.linalg.norm(n - exact_normal, axis=1)) < 0.03 / 0.5 * 1.1
 
 
-@pytest.mark.parametrize("name", ["closed_tank", "closed_tank_inclined", "lake_in_a_bowl"])
+@pytest.mark.parametrize("name", ["closed_tank", "closed_tank_inclined", "lake_in_a_bowl",
+                                  "slump_bingham"])
 def test_the_estimate_on_a_coarser_lattice_is_within_ten_percent(name):
     case = load_case(EXAMPLES / f"{name}.toml")
     g = case.geometry
     d0 = case.particles.d0
     args = ([w.solid() for w in g.walls], g.lower, g.upper, g.periodic, g.fluid_lower,
-            g.fluid_upper, d0)
+            g.fluid_upper, d0, g.fluid_cylinder)
     built = build(case)[0].size
     assert walls_estimate(*args) == built == estimate_particles(case)
     # k = 2, 3, 4 times coarser, up to past the walls' three layers; these 10 000 - 34 000
@@ -95,6 +96,28 @@ def test_the_estimate_on_a_coarser_lattice_is_within_ten_percent(name):
     for k in (2, 3, 4):
         estimate = walls_estimate(*args, most_points=box / k**3 * 1.0001)
         assert estimate == pytest.approx(built, rel=0.1), k
+
+
+def test_the_fluid_cut_to_a_cylinder_is_every_lattice_point_inside_it():
+    # The slump's quarter cylinder (axis on the corner of the symmetry walls, R = 5 cm, 10 cm
+    # high, d0 = 5 mm): the fluid is exactly the lattice points (i + 1/2) d0 of the fluid's box
+    # within R of the axis; the walls are as without the cylinder.
+    case = load_case(EXAMPLES / "slump_bingham.toml")
+    g = case.geometry
+    d0 = case.particles.d0
+    state = build(case)[0]
+    fluid = state.position[state.kind == Kind.FLUID]
+    axes = [(np.arange(round((hi - lo) / d0)) + 0.5) * d0 + lo
+            for lo, hi in zip(g.fluid_lower, g.fluid_upper)]
+    grid = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    inside = grid[np.hypot(grid[:, 0], grid[:, 1]) < g.fluid_cylinder.radius]
+    assert len(inside) == len(fluid) > 1000
+    assert np.allclose(np.sort(fluid, axis=0), np.sort(inside, axis=0), atol=1e-12)
+    boxed = build(case.model_copy(update={"geometry": g.model_copy(
+        update={"fluid_cylinder": None})}))[0]
+    assert np.count_nonzero(boxed.kind != Kind.FLUID) == np.count_nonzero(
+        state.kind != Kind.FLUID)
+    assert np.count_nonzero(boxed.kind == Kind.FLUID) == 2000  # the box, 10 x 10 x 20
 
 
 def test_a_thin_layer_on_a_wide_bed_is_estimated_not_missed():
@@ -137,6 +160,10 @@ def _raw(example: str = "closed_tank_inclined", **geometry) -> dict:
      "upper - lower along x = 0.02 m is periodic and must be at least twice"),
     ({"example": "v_channel_tsubaki", "upper": [0.1002, 0.13, 0.1]},
      "must be a whole number of particles"),
+    ({"example": "slump_bingham", "fluid_cylinder": {"axis": [0.0, 0.0], "radius": 0.0}},
+     "geometry.fluid_cylinder.radius"),
+    ({"example": "slump_bingham", "fluid_cylinder": {"axis": [0.0, 0.0, 0.0], "radius": 0.05}},
+     "geometry.fluid_cylinder.axis"),
 ])
 def test_bad_walls_geometry_is_refused_with_the_key(change, words):
     with pytest.raises(CaseError) as error:
@@ -165,6 +192,8 @@ def test_a_bowl_tighter_than_two_particles_is_refused():
                  "normal": [0.0, 0.0, 1.0]},
                 {"name": "bed", "shape": "plane", "point": [0.0, 0.0, 0.0],
                  "normal": [0.0, 0.0, 1.0]}]}, "wall 'far' has no particle"),
+    ({"example": "slump_bingham", "fluid_cylinder": {"axis": [0.5, 0.5], "radius": 0.05}},
+     "within fluid_cylinder (axis [0.5, 0.5], radius 0.05 m), lies inside the walls"),
 ])
 def test_a_case_that_builds_no_fluid_or_an_empty_wall_exits_2(change, words, tmp_path, capsys):
     case = tmp_path / "case.toml"

@@ -4,7 +4,8 @@ Two cases:
 
 * ``dam_break``: a water column a x 2a x a (a = 0.1 m) in a closed tank 4a x a with no-slip
   walls, of Newtonian fluid or of any registered law with its default parameters
-  (``--rheology LAW``);
+  (``--rheology LAW``); with a bed law (``--bed LAW``, ``BED_LAWS``) the walls are free-slip,
+  as a bed law needs, and the bed law acts on all of them;
 * ``flume_tsubaki``: the paper's flume, case (a), already running: the shipped case file with
   a 5 cm layer of Tsubaki fluid over its whole length at the inflow velocity, plus the inflow.
   Most of its wall particles (side walls above the flow) are held but out of reach of the flow.
@@ -41,15 +42,23 @@ from .kinds import Kind
 
 COLUMN = 0.1
 CASES = ("dam_break", "flume_tsubaki")
+# A bed law's parameters in the bench: Voellmy's within the ranges RAMMS users calibrate for
+# debris flows (mu 0.05-0.4, xi 100-1000 m/s^2), Coulomb's with the same mu.
+BED_LAWS = {"voellmy": {"law": "voellmy", "mu": 0.2, "xi": 500.0},
+            "coulomb": {"law": "coulomb", "mu": 0.2}}
 FLUME_DEPTH = 0.05  # m: the paper's inflow depth, 0.0035 m^3/s at 1 m/s in 7 cm
 
 
-def dam_break_raw(d0: float, rheology: str = "newtonian") -> dict:
-    return {"case": {"name": "bench_dam_break"}, "rheology": {"law": rheology},
-            "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
-                         "height": 2.5 * COLUMN, "column_length": COLUMN,
-                         "column_height": 2 * COLUMN},
-            "particles": {"d0": d0}, "time": {"end_time": 1.0}}
+def dam_break_raw(d0: float, rheology: str = "newtonian", bed: str | None = None) -> dict:
+    raw = {"case": {"name": "bench_dam_break"}, "rheology": {"law": rheology},
+           "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
+                        "height": 2.5 * COLUMN, "column_length": COLUMN,
+                        "column_height": 2 * COLUMN},
+           "particles": {"d0": d0}, "time": {"end_time": 1.0}}
+    if bed is not None:
+        raw["geometry"]["wall"] = "slip"
+        raw["bed"] = BED_LAWS[bed]
+    return raw
 
 
 def flume_case(d0: float):
@@ -72,11 +81,13 @@ def _d0_for(particles: int, make) -> float:
 
 
 def bench_case(name: str, particles: int = 100_000, d0: float | None = None,
-               rheology: str = "newtonian"):
+               rheology: str = "newtonian", bed: str | None = None):
     if name == "dam_break":
         def make(spacing):
-            return parse_case(dam_break_raw(spacing, rheology))
+            return parse_case(dam_break_raw(spacing, rheology, bed))
     elif name == "flume_tsubaki":
+        if bed is not None:
+            raise ValueError("a bed law is benched on the dam break (--case dam_break)")
         make = flume_case
     else:
         raise ValueError(f"unknown bench case {name!r}; choose from {', '.join(CASES)}")
@@ -108,12 +119,13 @@ def timed_steps(stepper, steps: int) -> tuple[int, float, int]:
 
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
               as_json: bool = False, warmup: int = 100, rheology: str = "newtonian",
-              case: str = "dam_break", d0: float | None = None, backend: str = "cpu") -> dict:
+              case: str = "dam_break", d0: float | None = None, backend: str = "cpu",
+              bed: str | None = None) -> dict:
     """Step a bench case on ``backend``; prints and returns the throughput, the time of each
     phase and the memory (the host process's)."""
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    chosen = bench_case(case, particles, d0, rheology)
+    chosen = bench_case(case, particles, d0, rheology, bed)
     baseline_mib = _peak_memory_mib()  # interpreter, numpy, numba: before any particle
     compile_started = time.perf_counter()
     stepper = BACKENDS[backend](assemble(chosen))
@@ -131,6 +143,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
         "device": stepper.device,
         "case": case,
         "rheology": law,
+        "bed": bed,
         "particles": n,
         "fluid_particles": int(state.count(Kind.FLUID)),
         "listed_particles": int(stepper.listed.size),
@@ -156,7 +169,8 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
     if as_json:
         print(json.dumps(result, indent=2))
     else:
-        print(f"{case} ({law}) on {result['device']}, {n} particles "
+        laws = law if bed is None else f"{law}, {bed} bed on free-slip walls"
+        print(f"{case} ({laws}) on {result['device']}, {n} particles "
               f"({result['fluid_particles']} fluid, {result['listed_particles']} with a "
               f"neighbour list; d0 = {chosen.particles.d0:.4g} m), {steps} steps")
         print(f"  particle-steps/s     {result['particle_steps_per_s']:.3g}")

@@ -192,10 +192,18 @@ class ParaboloidWall(Section):
         return Paraboloid(self.vertex, self.radius)
 
 
+class FluidCylinder(Section):
+    """The fluid at t = 0 cut to a vertical cylinder: a column released from a cylindrical
+    mould (a slump test, an axisymmetric collapse)."""
+
+    axis: tuple[float, float]  # x and y of the cylinder's axis, m
+    radius: Positive  # m
+
+
 class WallsGeometry(Section):
     """Named walls of any orientation in the z-up frame, each a solid shape, and the fluid
-    filling a box outside them at t = 0 (``geometry.walls``). Particles leaving the box
-    [lower, upper] are removed."""
+    filling a box outside them at t = 0, within a vertical cylinder if one is given
+    (``geometry.walls``). Particles leaving the box [lower, upper] are removed."""
 
     type: Literal["walls"]
     lower: Vector  # the computational box, m
@@ -203,6 +211,7 @@ class WallsGeometry(Section):
     periodic: tuple[bool, bool, bool] = (False, False, False)
     fluid_lower: Vector  # the fluid at t = 0: this box, less the walls, m
     fluid_upper: Vector
+    fluid_cylinder: FluidCylinder | None = None
     walls: tuple[Annotated[Union[PlaneWall, ParaboloidWall], Field(discriminator="shape")], ...]
 
     @model_validator(mode="after")
@@ -744,7 +753,7 @@ def estimate_particles(case: Case) -> float:
     if g.type == "walls":
         from .geometry.walls import estimate_particles as walls_estimate
         return walls_estimate([w.solid() for w in g.walls], g.lower, g.upper, g.periodic,
-                              g.fluid_lower, g.fluid_upper, d0)
+                              g.fluid_lower, g.fluid_upper, d0, g.fluid_cylinder)
     fx, fy, fz = g.fluid_box()
     fluid = across(fx) * across(fy) * across(fz)
     t = WALL_LAYERS * d0

@@ -132,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--rheology", choices=_law_names(), default="newtonian",
                        help="constitutive law of the dam-break fluid, with its default "
                             "parameters (default newtonian)")
+    bench.add_argument("--bed", choices=_bed_law_names(),
+                       help="a bed law on the dam break, its walls then free-slip (parameters "
+                            "in debrismps.bench.BED_LAWS; default none)")
     bench.add_argument("--backend", choices=["cpu", "cuda"], default="cpu",
                        help="cpu (numba threads) or cuda (an NVIDIA GPU; dam break only)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -149,6 +152,12 @@ def build_parser() -> argparse.ArgumentParser:
     laws.add_argument("--markdown", action="store_true",
                       help="print the table of docs/rheology.md")
     return parser
+
+
+def _bed_law_names() -> list[str]:
+    import typing
+    from .case import Bed
+    return list(typing.get_args(Bed.model_fields["law"].annotation))
 
 
 def _law_names() -> list[str]:
@@ -226,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
                 raise CaseError(f"--warmup {args.warmup}: must be 0 or more")
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
                       as_json=args.json, rheology=args.rheology, case=args.case, d0=args.d0,
-                      warmup=args.warmup, backend=args.backend)
+                      warmup=args.warmup, backend=args.backend, bed=args.bed)
             return 0
     except CaseError as error:
         print(f"debrismps: error: {error}", file=sys.stderr)

@@ -5,10 +5,12 @@ holds every pair closer than ``re + skin`` and stays valid until some particle h
 enough to close the skin; the kernels test ``r < re`` themselves. The list is stored in
 compressed-row form: the neighbours of particle i are ``neighbours[start[i]:start[i+1]]``.
 
-Built with the particles' kinds, each particle's list holds its free-slip wall neighbours
-last: the kernels that mirror velocity and stress at such walls take them in a loop of their
-own (``operators.wall_rules.slip_neighbours_from``), so that their main loop has no wall
-branch and vectorises.
+Built with the particles' kinds, each particle's list holds its moving neighbours first, then
+its no-slip wall neighbours, then its free-slip ones: the kernels that mirror velocity and
+stress at free-slip walls take those in a loop of their own
+(``operators.wall_rules.slip_neighbours_from``), so that their main loop has no wall branch and
+vectorises, and a rule that needs only the no-slip walls (the nearest wall's plane) scans only
+them (``operators.wall_rules.noslip_neighbours_from``).
 """
 
 from __future__ import annotations
@@ -189,12 +191,18 @@ def scan_cells_at(position, cell, cell_start, by_cell, cell_position, shape, off
 
 
 @njit(inline="always", cache=True)
-def pack_slip_last(kind, source, first, count, target, slot):
-    """Copy the neighbours ``source[first:first + count]`` to ``target[slot:]``, free-slip wall
-    particles last, each group in search order."""
+def pack_walls_last(kind, source, first, count, target, slot):
+    """Copy the neighbours ``source[first:first + count]`` to ``target[slot:]`` in three groups,
+    each in search order: the moving particles, the no-slip wall particles, the free-slip
+    wall particles."""
     for k in range(first, first + count):
         j = source[k]
-        if kind[j] != WALL_SLIP:
+        if kind[j] != WALL_SLIP and kind[j] != WALL_NOSLIP:
+            target[slot] = j
+            slot += 1
+    for k in range(first, first + count):
+        j = source[k]
+        if kind[j] == WALL_NOSLIP:
             target[slot] = j
             slot += 1
     for k in range(first, first + count):
@@ -210,9 +218,10 @@ def _scan_pairs(position, cell, cell_start, by_cell, cell_position, moving_start
                 targets, count, mode, reached, kind, capacity, slot, scratch):
     """For each target ``t``, particle ``targets[t]``: count[t] = its candidates
     (``CANDIDATES``) or its neighbours (``COUNT``, ``MARK``: also sets ``reached[j]`` for every
-    neighbour j); ``FILL`` and ``FILL_AND_MARK`` also write them to ``scratch[slot[t]:]``, free-slip
-    wall particles (by ``kind``) last. Each work item of ``CHUNK`` targets searches into one
-    buffer of ``capacity`` slots, more than any of its targets has candidates.
+    neighbour j); ``FILL`` and ``FILL_AND_MARK`` also write them to ``scratch[slot[t]:]``,
+    the wall particles (by ``kind``) after the moving ones (``pack_walls_last``). Each work
+    item of ``CHUNK`` targets searches into one buffer of ``capacity`` slots, more than any of
+    its targets has candidates.
 
     A fixed target (``is_fixed_at``) searches the cells of the ``moving_*`` grid, a moving
     one those of the whole: a wall lists its moving neighbours only, and the walls around
@@ -236,7 +245,7 @@ def _scan_pairs(position, cell, cell_start, by_cell, cell_position, moving_start
                 for k in range(found):
                     reached[buffer[k]] = 1
             if fills:
-                pack_slip_last(kind, buffer, 0, found, scratch, slot[t])
+                pack_walls_last(kind, buffer, 0, found, scratch, slot[t])
             count[t] = found
 
 
@@ -487,8 +496,9 @@ class NeighbourList(ListGeometry):
         With a ``moving`` mask, only moving particles and the fixed ones within the cutoff of
         a moving particle get a list: a fixed particle farther away cannot come within ``re``
         of anything before the next rebuild, so it takes part in no sum (``self.active``).
-        With the particles' ``kind``, free-slip wall particles come last in every list, as
-        the kernels that treat them apart need (the module docstring). With both, a fixed
+        With the particles' ``kind``, every list holds the moving particles, then the no-slip
+        walls, then the free-slip walls, as the kernels that treat walls apart need (the
+        module docstring). With both, a fixed
         particle's list holds its moving neighbours only, and ``fixed_density`` the part of
         its number density that the fixed ones give (``_fixed_densities``); with the
         particles' ``ids`` as well, that part is summed once per particle, not per build.

@@ -64,7 +64,7 @@ class ExplicitMPS:
     # --- bookkeeping ------------------------------------------------------------------------
 
     def _allocate(self) -> None:
-        """Work arrays, and the plug-ins' fields (zero) for the particles as now ordered.
+        """Work arrays, and the plug-ins' fields (at their fill) for the particles as now ordered.
 
         The work arrays start as copies of the fields, and no pass changes a wall particle's
         row, so both buffers hold the walls' rows until the next build: a pass over a set
@@ -74,7 +74,7 @@ class ExplicitMPS:
         self._work = {"position": self.state.position.copy(),
                       "velocity": self.state.velocity.copy()}
         self._acceleration = np.zeros((n, 3))
-        self._fields = {owner: {f.name: np.zeros(n, dtype=f.dtype) for f in owner.fields}
+        self._fields = {owner: {f.name: np.full(n, f.fill, dtype=f.dtype) for f in owner.fields}
                         for owner in self.plan.owners}
 
     def _rebuild(self) -> None:

@@ -10,8 +10,9 @@ so the list holds the same pairs, in the same order, as the CPU's. One build:
    then the reached fixed particles count theirs;
 3. prefix sum of the counts: ``start`` (compressed rows, as on the CPU);
 4. fill pass into a scratch list with one spare slot per particle (the search writes one
-   candidate past the last neighbour), then a copy into the packed list, free-slip wall
-   particles last in each list (``pack_slip_last``, as the CPU's fill);
+   candidate past the last neighbour), then a copy into the packed list, the moving
+   neighbours first, then the no-slip and the free-slip walls (``pack_walls_last``, as the
+   CPU's fill);
 5. each fixed particle's fixed neighbours left out and their share of its number density
    summed (``fixed_part_at``), a prefix sum of the counts kept, and the kept lists copied
    (``keep_in_row``). The CPU gets the same lists by searching only the moving particles
@@ -29,14 +30,14 @@ from numba import cuda
 
 from ..domain import Domain
 from ..neighbours import (COUNT, FILL, MARK, ListGeometry, cell_of, fixed_part_at,
-                          is_fixed_at, keep_in_row, pack_slip_last, scan_cells_at)
+                          is_fixed_at, keep_in_row, pack_walls_last, scan_cells_at)
 from .device import THREADS, blocks, shared
 from .scan import Scan
 from .sort import CountingSort, fill
 
 _cell_of = shared(cell_of)
 _scan_cells_at = shared(scan_cells_at)
-_pack_slip_last = shared(pack_slip_last)
+_pack_walls_last = shared(pack_walls_last)
 _fixed_part_at = shared(fixed_part_at)
 _is_fixed_at = shared(is_fixed_at)
 _keep_in_row = shared(keep_in_row)
@@ -106,7 +107,7 @@ def _pack(kind, start, scratch, neighbours):
     i = cuda.grid(1)
     if i < start.shape[0] - 1:
         first = start[i]
-        _pack_slip_last(kind, scratch, first + i, start[i + 1] - first, neighbours, first)
+        _pack_walls_last(kind, scratch, first + i, start[i + 1] - first, neighbours, first)
 
 
 @cuda.jit

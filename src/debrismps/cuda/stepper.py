@@ -137,12 +137,12 @@ class CudaExplicitMPS:
         self._build_list(p.position)
 
     def _build_list(self, position) -> None:
-        """The list, then idle particles zeroed, the plug-ins' fields zero, the sets found."""
+        """The list, then idle particles zeroed, the plug-ins' fields at their fill, the sets found."""
         p = self._particles
         nl = self.neighbour_list
         nl.build(position, p.kind)
         zero_idle(p, nl.active)
-        self._fields = {owner: {f.name: cuda.to_device(np.zeros(p.size, dtype=f.dtype))
+        self._fields = {owner: {f.name: cuda.to_device(np.full(p.size, f.fill, dtype=f.dtype))
                                 for f in owner.fields} for owner in self.plan.owners}
         self._flags = {s.name: cuda.device_array(p.size, np.uint8) for s, _ in self.plan.sets}
         self._find_sets()

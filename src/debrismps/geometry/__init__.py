@@ -29,7 +29,7 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
     if g.type == "walls":
         state, domain = build_walls([w.solid() for w in g.walls], [w.wall for w in g.walls],
                                     g.lower, g.upper, g.fluid_lower, g.fluid_upper, g.periodic,
-                                    d0)
+                                    d0, g.fluid_cylinder)
         _check_walls_built(case, state)
         return state, domain
     if g.type == "slope_layer":
@@ -45,9 +45,12 @@ def _check_walls_built(case: Case, state: ParticleState) -> None:
     mistake in the case file, not a run."""
     g = case.geometry
     if not np.any(state.kind == Kind.FLUID):
+        cylinder = "" if g.fluid_cylinder is None else (
+            f", within fluid_cylinder (axis {list(g.fluid_cylinder.axis)}, radius "
+            f"{g.fluid_cylinder.radius} m),")
         raise CaseError(f"geometry: no fluid particle: the fluid's box [{list(g.fluid_lower)}, "
-                        f"{list(g.fluid_upper)}] lies inside the walls, or is less than a "
-                        f"particle across, at d0 = {case.particles.d0} m")
+                        f"{list(g.fluid_upper)}]{cylinder} lies inside the walls, or is less "
+                        f"than a particle across, at d0 = {case.particles.d0} m")
     built = np.bincount(state.wall[state.wall >= 0], minlength=len(g.walls))
     for wall, count in zip(g.walls, built):
         if count == 0:

@@ -6,8 +6,8 @@ distance to the nearest wall (the least of the walls' distances):
 * a wall particle is a lattice point with -3 d0 < d <= 0, d the least of the walls' signed
   distances: it belongs to the wall it lies deepest behind and takes that wall's normal (a
   point as deep behind two walls, to within 1e-9 d0, belongs to the one listed first);
-* a fluid particle is a lattice point in the fluid's box with d > 0, so no fluid particle comes
-  nearer than d0 to a wall particle;
+* a fluid particle is a lattice point in the fluid's box (and within its vertical cylinder, if
+  it has one) with d > 0, so no fluid particle comes nearer than d0 to a wall particle;
 * a wall particle of the first layer, -d0 < d <= 0, behind one wall only, stands for d0^2 of
   that wall's surface (``ParticleState.wall_area``): a slab d0 thick behind a plane holds one
   lattice point per d0^2 of it on average, whatever its angle to the lattice; a point behind
@@ -66,14 +66,18 @@ def _slabs(shapes: Sequence, lower, upper, periodic, spacing) -> Iterator[tuple]
 
 
 def _selected(distance: np.ndarray, points: np.ndarray, d0: float, fluid_lower,
-              fluid_upper, thickness: float = WALL_LAYERS) -> tuple[np.ndarray, np.ndarray]:
+              fluid_upper, cylinder=None,
+              thickness: float = WALL_LAYERS) -> tuple[np.ndarray, np.ndarray]:
     wall = (distance <= 0.0) & (distance > -thickness * d0)
     fluid = (distance > 0.0) & np.all((points >= fluid_lower) & (points < fluid_upper), axis=1)
+    if cylinder is not None:
+        (x, y), radius = cylinder.axis, cylinder.radius
+        fluid &= (points[:, 0] - x) ** 2 + (points[:, 1] - y) ** 2 < radius * radius
     return wall, fluid
 
 
 def estimate_particles(shapes: Sequence, lower, upper, periodic, fluid_lower, fluid_upper,
-                       d0: float, most_points: float = 2e6) -> float:
+                       d0: float, cylinder=None, most_points: float = 2e6) -> float:
     """How many particles ``build_walls`` makes, without keeping them: counted on the lattice
     itself (exactly) where a box holds at most ``most_points`` points, else on a coarser one:
     the fluid on a lattice k times coarser across (x and y), k^2 times its points in the fluid's
@@ -83,7 +87,8 @@ def estimate_particles(shapes: Sequence, lower, upper, periodic, fluid_lower, fl
     def count(box_lower, box_upper, which: int, spacing, thickness: float) -> int:
         total = 0
         for points, distance, *_ in _slabs(shapes, box_lower, box_upper, periodic, spacing):
-            selected = _selected(distance, points, d0, fluid_lower, fluid_upper, thickness)
+            selected = _selected(distance, points, d0, fluid_lower, fluid_upper, cylinder,
+                                 thickness)
             total += int(np.count_nonzero(selected[which]))
         return total
 
@@ -104,15 +109,17 @@ def estimate_particles(shapes: Sequence, lower, upper, periodic, fluid_lower, fl
 
 
 def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lower, fluid_upper,
-                periodic: tuple[bool, bool, bool], d0: float) -> tuple[ParticleState, Domain]:
+                periodic: tuple[bool, bool, bool], d0: float,
+                cylinder=None) -> tuple[ParticleState, Domain]:
     """The walls ``shapes`` (their kinds "slip" or "noslip"; ``ParticleState.wall`` indexes
-    them) and the fluid filling the box [fluid_lower, fluid_upper) outside them, in the
-    computational box [lower, upper)."""
+    them) and the fluid filling the box [fluid_lower, fluid_upper) outside them, within the
+    vertical ``cylinder`` (``axis``, ``radius``) if one is given, in the computational box
+    [lower, upper)."""
     wall_kind = np.array([WALL_KINDS[k] for k in kinds])
     fluid_parts, wall_parts = [], []
     for points, distance, nearest, normals, behind in _slabs(shapes, lower, upper, periodic,
                                                               d0):
-        wall, fluid = _selected(distance, points, d0, fluid_lower, fluid_upper)
+        wall, fluid = _selected(distance, points, d0, fluid_lower, fluid_upper, cylinder)
         fluid_parts.append(points[fluid])
         first = wall & (distance > -d0) & (behind == 1)
         wall_parts.append((points[wall], normals[wall], nearest[wall],

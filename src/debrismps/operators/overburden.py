@@ -14,16 +14,22 @@ from numba import njit
 from ..fastmath import FAST_MATH
 from ..kinds import FLUID
 from .pair import pair_vector
+from .wall_rules import noslip_neighbours_from, slip_neighbours_from
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
 def highest_fluid_above(neighbourhood, d0, i):
     """The height z_j - z_i of the highest fluid neighbour j standing on particle i, one whose
-    offset across z is within the particle's half-width d0/2; 0 where none does."""
+    offset across z is within the particle's half-width d0/2; 0 where none does. Only the
+    moving neighbours are scanned: the list holds the walls after them
+    (``wall_rules.noslip_neighbours_from``)."""
     position, kind, _, start, neighbours, _, period = neighbourhood
+    first = start[i]
+    walls = noslip_neighbours_from(kind, neighbours, first,
+                                   slip_neighbours_from(kind, neighbours, first, start[i + 1]))
     reach = 0.25 * d0 * d0
     top = 0.0
-    for k in range(start[i], start[i + 1]):
+    for k in range(first, walls):
         j = neighbours[k]
         dx, dy, dz, _ = pair_vector(position, i, j, period)
         on_top = kind[j] == FLUID and dz > 0.0 and dx * dx + dy * dy < reach

@@ -9,10 +9,9 @@ import math
 from numba import njit
 
 from ..fastmath import FAST_MATH
-from ..kinds import WALL_NOSLIP
 from .pair import gradient_pair
-from .wall_rules import (extrapolation_ratio, nearest_wall_plane, shown_velocity,
-                         slip_neighbours_from)
+from .wall_rules import (extrapolation_ratio, nearest_wall_plane, noslip_neighbours_from,
+                         shown_velocity, slip_neighbours_from)
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -50,24 +49,23 @@ def strain_sums(neighbourhood, velocity, first, last, mirrored, i):
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
 def wall_extrapolation_moment(neighbourhood, first, last, plane, i):
-    """sum_j (d_j/d_i) r_ij/|r_ij|^2 w_ij over the no-slip wall particles of i's nearest wall
-    (``wall_rules.extrapolation_ratio``; ``plane``: d_i and the wall's normal from
-    ``wall_rules.nearest_wall_plane``). Such a particle shows the fluid's velocity continued
-    through the no-slip plane, -(d_j/d_i) u_i, instead of its own (0), which adds
-    -u_i (x) this sum to the velocity gradient's sum."""
-    position, kind, normal, _, neighbours, re, period = neighbourhood
+    """sum_j (d_j/d_i) r_ij/|r_ij|^2 w_ij over i's no-slip wall particles
+    ``neighbours[first:last]`` (``wall_rules.extrapolation_ratio``; ``plane``: d_i and the
+    normal of i's nearest wall from ``wall_rules.nearest_wall_plane``). Such a particle shows
+    the fluid's velocity continued through the no-slip plane, -(d_j/d_i) u_i, instead of its
+    own (0), which adds -u_i (x) this sum to the velocity gradient's sum."""
+    position, _, normal, _, neighbours, re, period = neighbourhood
     height, n0, n1, n2 = plane
     sx = 0.0
     sy = 0.0
     sz = 0.0
     for k in range(first, last):
         j = neighbours[k]
-        if kind[j] == WALL_NOSLIP:
-            dx, dy, dz, _, _, f = gradient_pair(position, i, j, period, re)
-            g = f * extrapolation_ratio(kind, normal, j, dx, dy, dz, height, n0, n1, n2)
-            sx += g * dx
-            sy += g * dy
-            sz += g * dz
+        dx, dy, dz, _, _, f = gradient_pair(position, i, j, period, re)
+        g = f * extrapolation_ratio(normal, j, dx, dy, dz, height, n0, n1, n2)
+        sx += g * dx
+        sy += g * dy
+        sz += g * dz
     return sx, sy, sz
 
 
@@ -75,20 +73,18 @@ def wall_extrapolation_moment(neighbourhood, first, last, plane, i):
 def strain_rate_at(neighbourhood, velocity, scale, i):
     """sqrt(2 D:D) at particle i from ``scale`` times the sums (scale = Ds/n0): the plain sums,
     which vectorise, and, for a particle next to a no-slip wall, the wall's extrapolation
-    (``wall_extrapolation_moment``). The list must hold free-slip wall neighbours last
-    (``wall_rules.slip_neighbours_from``)."""
+    (``wall_extrapolation_moment``), which scans only its no-slip wall neighbours. The list
+    must hold its wall neighbours after the moving ones, the free-slip ones last
+    (``wall_rules.noslip_neighbours_from``, ``slip_neighbours_from``)."""
     position, kind, normal, start, neighbours, _, period = neighbourhood
     first = start[i]
     last = start[i + 1]
     split = slip_neighbours_from(kind, neighbours, first, last)
+    noslip = noslip_neighbours_from(kind, neighbours, first, split)
     a = strain_sums(neighbourhood, velocity, first, split, False, i)
     b = strain_sums(neighbourhood, velocity, split, last, True, i)
-    plane = nearest_wall_plane(position, kind, normal, neighbours, first, split, period, i)
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    if plane[1] != 0.0 or plane[2] != 0.0 or plane[3] != 0.0:
-        sx, sy, sz = wall_extrapolation_moment(neighbourhood, first, split, plane, i)
+    plane = nearest_wall_plane(position, normal, neighbours, noslip, split, period, i)
+    sx, sy, sz = wall_extrapolation_moment(neighbourhood, noslip, split, plane, i)
     ux = velocity[i, 0]
     uy = velocity[i, 1]
     uz = velocity[i, 2]

@@ -26,6 +26,17 @@ def slip_neighbours_from(kind, neighbours, first, last):
     return k
 
 
+@njit(inline="always", cache=True)
+def noslip_neighbours_from(kind, neighbours, first, split):
+    """Where the no-slip wall neighbours begin in ``neighbours[first:split]``, the list before
+    its free-slip walls (``slip_neighbours_from``): a list built with the kinds holds them
+    after the moving neighbours, so ``[noslip, split)`` are i's no-slip wall particles."""
+    k = split
+    while k > first and kind[neighbours[k - 1]] == WALL_NOSLIP:
+        k -= 1
+    return k
+
+
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
 def mirrored_velocity(velocity, normal, i, j):
     """R u_i = u_i - 2 (u_i . n) n, the velocity free-slip wall particle j shows particle i."""
@@ -89,35 +100,34 @@ def nearer_plane(position, normal, period, i, k, height, n0, n1, n2):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def nearest_wall_plane(position, kind, normal, neighbours, first, last, period, i):
+def nearest_wall_plane(position, normal, neighbours, first, last, period, i):
     """(d_i, n): particle i's height above the surface layer (the no-slip plane) of its nearest
-    no-slip wall, the least (x_i - x_k) . n_k over its no-slip neighbours k, and that wall's
-    normal; (1, 0) where it has none, which no wall particle is aligned with."""
+    no-slip wall, the least (x_i - x_k) . n_k over its no-slip neighbours k =
+    ``neighbours[first:last]`` (``noslip_neighbours_from``), and that wall's normal; (1, 0)
+    where it has none, which no wall particle is aligned with."""
     height = math.inf
     n0 = 0.0
     n1 = 0.0
     n2 = 0.0
     for m in range(first, last):
-        k = neighbours[m]
-        if kind[k] == WALL_NOSLIP:
-            height, n0, n1, n2 = nearer_plane(position, normal, period, i, k, height, n0, n1, n2)
+        height, n0, n1, n2 = nearer_plane(position, normal, period, i, neighbours[m], height,
+                                          n0, n1, n2)
     if not 0.0 < height < math.inf:
         return 1.0, 0.0, 0.0, 0.0
     return height, n0, n1, n2
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def extrapolation_ratio(kind, normal, j, dx, dy, dz, height, n0, n1, n2):
+def extrapolation_ratio(normal, j, dx, dy, dz, height, n0, n1, n2):
     """d_j / d_i for a velocity gradient: a no-slip wall particle j of i's nearest wall
     (``nearest_wall_plane``: height d_i, normal n) at r_ij = d shows i the fluid's velocity
     continued linearly through the no-slip plane, -(d_j / d_i) u_i, with d_j its depth below
-    the plane (Morris, Fox & Zhu 1997); every other neighbour has ratio 0 and shows its own
-    velocity. With the wall particles' own velocity (0) the layers under the surface layer
+    the plane (Morris, Fox & Zhu 1997); j is one of i's no-slip wall neighbours, and one of
+    another wall (its normal not aligned with n) has ratio 0 and shows its own velocity. With the wall particles' own velocity (0) the layers under the surface layer
     would say that the fluid stops there, and the first fluid layers' shear rate would be too
     small. At most ``EXTRAPOLATION_LIMIT``, its largest on the lattice (the third wall layer
     seen from the first fluid layer), so that a particle pushed close to the wall does not see
     a wall moving arbitrarily fast. The second wall of a corner shows its own velocity."""
-    aligned = kind[j] == WALL_NOSLIP and \
-        normal[j, 0] * n0 + normal[j, 1] * n1 + normal[j, 2] * n2 > 0.99
+    aligned = normal[j, 0] * n0 + normal[j, 1] * n1 + normal[j, 2] * n2 > 0.99
     depth = -(dx * n0 + dy * n1 + dz * n2) - height
     return min(max(depth, 0.0) / height, EXTRAPOLATION_LIMIT) if aligned else 0.0

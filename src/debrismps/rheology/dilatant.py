@@ -42,7 +42,7 @@ from ..fastmath import FAST_MATH
 from ..kinds import FLUID
 from ..operators.divergence import DIVERGENCE_FORMS
 from ..operators.kernel import DIMENSIONS
-from ..operators.laplacian import pair_viscosity
+from ..operators.laplacian import NOT_THE_LAWS, pair_viscosity
 from ..operators.pair import gradient_pair
 from ..operators.shear_rate import shear_rate_at
 from ..operators.wall_rules import mirrored_velocity, slip_neighbours_from
@@ -92,15 +92,16 @@ def dilatant_viscosity(g, pressure, coefficients):
 @njit(fastmath=FAST_MATH, cache=True)  # called, not inlined: the parallel loop compiles faster
 def dilatant_rate_at(neighbourhood, velocity, pressure, rate_scale, gamma_dot_max,
                      coefficients, rate, viscosity, i):
-    """Write particle i's shear rate du_x/dz, limited to +-gamma_dot_max, into ``rate`` and its
-    viscosity into ``viscosity``; returns (1 if the cap was used else 0, nu_i if i is fluid
-    else 0)."""
+    """Write particle i's shear rate du_x/dz, limited to +-gamma_dot_max, into ``rate`` and,
+    if i is fluid, its viscosity into ``viscosity`` (a stressed wall particle keeps
+    ``NOT_THE_LAWS``: its fluid neighbours take their own viscosity against it); returns (1 if
+    the cap was used else 0, nu_i if i is fluid else 0)."""
     g, used = capped(shear_rate_at(neighbourhood, velocity, rate_scale, i), gamma_dot_max)
     rate[i] = g
-    nu = dilatant_viscosity(g, pressure[i], coefficients)
-    viscosity[i] = nu
     kind = neighbourhood[1]
-    return used, (nu if kind[i] == FLUID else 0.0)
+    nu = dilatant_viscosity(g, pressure[i], coefficients) if kind[i] == FLUID else NOT_THE_LAWS
+    viscosity[i] = nu
+    return used, max(nu, 0.0)
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -149,7 +150,7 @@ def dilatant_sums(neighbourhood, velocity, first, last, rate, viscosity, coeffic
             c0 = t_xx * dx + t_xz * dz
             c1 = 0.0
             c2 = t_xz * dx + t_zz * dz
-            nu = pair_viscosity(own_nu, viscosity[j], kind[j])
+            nu = pair_viscosity(own_nu, viscosity[j])
             ux = velocity[j, 0]
             uy = velocity[j, 1]
             uz = velocity[j, 2]
@@ -195,9 +196,9 @@ def add_dilatant_acceleration_at(neighbourhood, velocity, rate, viscosity, coeff
     acceleration[i, 2] += a2
 
 
-# The capped shear rate and the viscosity of the stressed particles; the others keep rate 0 and
-# viscosity 0 (no stress, and a wall's viscosity is never read). Reduced: the cap's uses, the
-# largest nu of a fluid particle.
+# The capped shear rate of the stressed particles and the viscosity of the fluid; the others
+# keep rate 0 (no stress) and viscosity NOT_THE_LAWS. Reduced: the cap's uses, the largest nu
+# of a fluid particle.
 SHEAR_RATE = ParticlePass("shear_rate", dilatant_rate_at, "stressed", reduce=("sum", "max"))
 # The stress divergence fused with the viscous term.
 STRESS = ParticlePass("stress", add_dilatant_acceleration_at, "fluid")
@@ -277,7 +278,7 @@ class Dilatant(VariableViscosity):
     passes = (SHEAR_RATE, STRESS)
     sets = (STRESSED,)
     symmetric_constants = {"form_sign": 1.0}  # tau_i + tau_j
-    fields = (ParticleField("rate"), ParticleField("viscosity"))
+    fields = (ParticleField("rate"), ParticleField("viscosity", fill=NOT_THE_LAWS))
     tracked_pass = "shear_rate"
 
     def __init__(self, parameters: DilatantParameters):

@@ -21,7 +21,7 @@ from numba import njit
 
 from ..fastmath import FAST_MATH
 from ..operators.kernel import DIMENSIONS
-from ..operators.laplacian import variable_viscous_acceleration_at
+from ..operators.laplacian import NOT_THE_LAWS, variable_viscous_acceleration_at
 from ..step.declare import ParticleField, ParticlePass
 from .base import VariableViscosity
 
@@ -49,7 +49,7 @@ class GeneralizedNewtonian(VariableViscosity):
     """What the laws of the family share; a law gives ``viscosity_pass``, its constants
     (``law_constants``) and ``viscosity_at``, the same formula in Python."""
 
-    fields = (ParticleField("viscosity"),)
+    fields = (ParticleField("viscosity", fill=NOT_THE_LAWS),)
     tracked_pass = "viscosity"
     viscosity_pass: ParticlePass
     # How a pair's viscosity is taken from the two particles': 0 their harmonic mean, which

@@ -93,11 +93,12 @@ class ParticleSet:
 
 @dataclass(frozen=True)
 class ParticleField:
-    """A per-particle array a plug-in keeps: zero at every build of the neighbour list (the
-    particles may have been reordered), then written by its passes."""
+    """A per-particle array a plug-in keeps: ``fill`` (0 unless declared) at every build of
+    the neighbour list (the particles may have been reordered), then written by its passes."""
 
     name: str
     dtype: type = np.float64
+    fill: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ from pathlib import Path
 from ..io.files import write_json
 from ..io.ownership import claim
 from . import (bed_friction, closed_tank, dam_break, granular_collapse, hydrostatic,
-               lake_at_rest, operators, poiseuille, sliding_layer, uniform_flow, viscoplastic)
+               lake_at_rest, operators, poiseuille, sliding_layer, slump, uniform_flow,
+               viscoplastic)
 from ..case import CaseError
 
 CASES = {
@@ -37,6 +38,8 @@ CASES = {
     "granular_collapse_a1": granular_collapse.run_a1,
     "granular_collapse_a2": granular_collapse.run_a2,
     "granular_collapse_a4": granular_collapse.run_a4,
+    "slump_bingham_tau0.1": slump.run_tau01,
+    "slump_bingham_tau0.2": slump.run_tau02,
 }
 
 
