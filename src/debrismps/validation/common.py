@@ -33,10 +33,6 @@ class CaseResult:
                 "tolerance": self.tolerance, "passed": self.passed, "figure": self.figure,
                 "details": self.details}
 
-        if abs(series[np.argmax(later)] - series[k]) < change:
-            return k
-    return None
-
 
 def example_case(name: str, overrides: dict | None = None) -> Case:
     """A case file shipped in ``debrismps/examples``, with nested overrides; a [rheology] or
