@@ -137,7 +137,8 @@ class CudaExplicitMPS:
         self._build_list(p.position)
 
     def _build_list(self, position) -> None:
-        """The list, then idle particles zeroed, the plug-ins' fields at their fill, the sets found."""
+        """The list, then idle particles zeroed, the plug-ins' fields at their fill, the sets
+        found."""
         p = self._particles
         nl = self.neighbour_list
         nl.build(position, p.kind)

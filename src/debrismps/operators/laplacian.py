@@ -70,10 +70,10 @@ def pair_viscosity(own, other):
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
 def harmonic_pair_viscosity(own, other):
     """nu_ij as the harmonic mean 2 nu_i nu_j / (nu_i + nu_j) of two fluid particles, the fluid
-    particle's own against a particle outside the law's set. Across a jump of viscosity (a yield surface, where the
-    regularised viscosity falls by a factor of tens within a particle spacing) it carries the
-    stress that a series of the two materials would: the arithmetic mean lets the stiff side
-    drag the soft one and thickens the plug (docs/rheology.md)."""
+    particle's own against a particle outside the law's set. Across a jump of viscosity (a
+    yield surface, where the regularised viscosity falls by a factor of tens within a particle
+    spacing) it carries the stress that a series of the two materials would: the arithmetic
+    mean lets the stiff side drag the soft one and thickens the plug (docs/rheology.md)."""
     return 2.0 * own * other / max(own + other, 1e-300) if other >= 0.0 else own
 
 

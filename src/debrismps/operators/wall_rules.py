@@ -123,9 +123,9 @@ def extrapolation_ratio(normal, j, dx, dy, dz, height, n0, n1, n2):
     (``nearest_wall_plane``: height d_i, normal n) at r_ij = d shows i the fluid's velocity
     continued linearly through the no-slip plane, -(d_j / d_i) u_i, with d_j its depth below
     the plane (Morris, Fox & Zhu 1997); j is one of i's no-slip wall neighbours, and one of
-    another wall (its normal not aligned with n) has ratio 0 and shows its own velocity. With the wall particles' own velocity (0) the layers under the surface layer
-    would say that the fluid stops there, and the first fluid layers' shear rate would be too
-    small. At most ``EXTRAPOLATION_LIMIT``, its largest on the lattice (the third wall layer
+    another wall (its normal not aligned with n) has ratio 0 and shows its own velocity. With
+    the wall particles' own velocity (0) the layers under the surface layer would say that
+    the fluid stops there, and the first fluid layers' shear rate would be too small. At most ``EXTRAPOLATION_LIMIT``, its largest on the lattice (the third wall layer
     seen from the first fluid layer), so that a particle pushed close to the wall does not see
     a wall moving arbitrarily fast. The second wall of a corner shows its own velocity."""
     aligned = normal[j, 0] * n0 + normal[j, 1] * n1 + normal[j, 2] * n2 > 0.99
