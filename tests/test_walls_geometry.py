@@ -112,7 +112,9 @@ def test_the_fluid_cut_to_a_cylinder_is_every_lattice_point_inside_it():
     grid = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
     inside = grid[np.hypot(grid[:, 0], grid[:, 1]) < g.fluid_cylinder.radius]
     assert len(inside) == len(fluid) > 1000
-    assert np.allclose(np.sort(fluid, axis=0), np.sort(inside, axis=0), atol=1e-12)
+    def rows(points):  # the points in one order, row by row
+        return points[np.lexsort((points[:, 2], points[:, 1], points[:, 0]))]
+    assert np.allclose(rows(fluid), rows(inside), atol=1e-12)
     boxed = build(case.model_copy(update={"geometry": g.model_copy(
         update={"fluid_cylinder": None})}))[0]
     assert np.count_nonzero(boxed.kind != Kind.FLUID) == np.count_nonzero(
