@@ -33,6 +33,7 @@ if usable:
     from debrismps.backends import BACKENDS, make_stepper
     from debrismps.domain import Domain
     from debrismps.solver.simulation import Simulation
+    from debrismps.physics.wall_surface import BOX
 
 # The device sums each particle's neighbours with the CPU's per-particle functions, so the
 # two differ only where the compilers round differently (the CPU's vectorised loops add in
@@ -493,3 +494,30 @@ def test_the_walls_by_their_surface_on_the_device_match_cpu():
     assert cpu.plan.surfaces is not None and len(cpu.plan.surfaces.shapes) == 5
     fluid = cpu.state.kind == Kind.FLUID
     assert np.any(cpu.state.pressure[fluid] > 0)
+
+
+def test_a_plate_by_its_surface_on_the_device_matches_cpu():
+    """A box on the device (its distance, and the points the fluid sees past it): 3 x 3 x 4
+    fluid particles held by a plate one layer thick (d0 = 2 cm) between two side walls, on a
+    bed, with the wall at x = 0 behind them; every fluid particle within re of the plate
+    sees points past its far face, 3 steps against the CPU."""
+    plane = {"shape": "plane", "point": [0.0, 0.0, 0.0]}
+    case = parse_case({
+        "case": {"name": "tiny_plate"},
+        "geometry": {"type": "walls", "lower": [-0.06, -0.06, -0.06],
+                     "upper": [0.1, 0.12, 0.12], "fluid_lower": [0.0, 0.0, 0.0],
+                     "fluid_upper": [0.06, 0.06, 0.08],
+                     "walls": [{**plane, "name": "wall_x_min", "normal": [1.0, 0.0, 0.0]},
+                               {**plane, "name": "wall_y_min", "normal": [0.0, 1.0, 0.0]},
+                               {"shape": "plane", "name": "wall_y_max",
+                                "point": [0.0, 0.06, 0.0], "normal": [0.0, -1.0, 0.0]},
+                               {"shape": "box", "name": "plate", "centre": [0.07, 0.03, 0.03],
+                                "size": [0.02, 0.18, 0.18]},
+                               {**plane, "name": "bed", "normal": [0.0, 0.0, 1.0]}]},
+        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
+        "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
+        "time": {"end_time": 0.01}})
+    cpu, gpu = step_both(case, steps=3)
+    assert [s.code for s in cpu.plan.surfaces.shapes].count(BOX) == 1
+    fluid = cpu.state.kind == Kind.FLUID
+    assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)

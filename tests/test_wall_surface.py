@@ -12,7 +12,7 @@ import pytest
 from debrismps.backends.assemble import assemble, build_surfaces
 from debrismps.backends import make_stepper
 from debrismps.case import CaseError, parse_case
-from debrismps.geometry.shapes import HalfSpace, Paraboloid, shape_table
+from debrismps.geometry.shapes import Box, HalfSpace, Paraboloid, shape_table
 from debrismps.kinds import Kind
 from debrismps.operators.kernel import KernelConstants, lattice_offsets
 from debrismps.physics.wall_surface import surface_collisions, virtual_wall_sums
@@ -62,20 +62,48 @@ def test_the_points_under_a_plane_across_the_lattice_depend_on_the_distance_alon
     assert number_density_of_walls(shapes, (KERNEL.re / D0 + 0.5) * D0 * normal) == 0.0
 
 
-def closed_tank_stepper():
-    case = example_case("closed_tank", {"numerics": {"wall_model": "surface"}})
+@pytest.mark.parametrize("yaw", [0.0, 35.0])
+def test_a_plate_thinner_than_re_is_a_half_space_to_the_fluid_on_either_side(yaw):
+    """A plate one layer thick (turned about the vertical or not): in front of either face,
+    far from its edges, the points' number density is the half-space's behind that face (the
+    points past the plate count by their distance behind the face, ``seen_distance``), to
+    round-off; without that, the points past its far face would be missing (a deficit of
+    w(2 d0) = 0.05 at d0/2 in front of it on the lattice). A block thicker than re is not
+    changed by it."""
+    a = math.radians(yaw)
+    normal = np.array([math.cos(a), math.sin(a), 0.0])
+    plate = Box((0.0, 0.0, 0.0), (D0, 40 * D0, 40 * D0), yaw)
+    block = Box(tuple(-3 * D0 * normal), (7 * D0, 40 * D0, 40 * D0), yaw)
+    for side in (-1.0, 1.0):
+        face = HalfSpace(tuple(side * 0.5 * D0 * normal), tuple(side * normal))
+        for distance in (0.3, 0.5, 1.0, 1.7):
+            point = side * (0.5 + distance) * D0 * normal + np.array([0.0, 0.0, 0.31 * D0])
+            expected = number_density_of_walls([face], point)
+            assert expected > 0.0
+            assert number_density_of_walls([plate], point) == pytest.approx(
+                expected, rel=1e-12), (side, distance)
+    point = (0.5 + 0.5) * D0 * normal
+    assert number_density_of_walls([block], point) == pytest.approx(
+        number_density_of_walls([HalfSpace(tuple(0.5 * D0 * normal), tuple(normal))], point),
+        rel=1e-12)
+
+
+def closed_tank_stepper(name: str = "closed_tank"):
+    case = example_case(name, {"numerics": {"wall_model": "surface"}})
     return case, make_stepper(case)
 
 
-def test_still_water_in_a_closed_tank_is_held_exactly():
+@pytest.mark.parametrize("name", ["closed_tank", "plate_in_a_tank"])
+def test_still_water_in_a_closed_tank_is_held_exactly(name):
     """The pressure gradient of still water, p = rho g (H - z) on the lattice, with the walls
     by their surface: every fluid particle more than 2 d0 below the surface (every layer,
     next to every wall, along the edges and in the corners) is held against gravity to
     1e-9 g (round-off; the free surface's particles, whose neighbourhood is cut, are not
     judged). The hydrostatic continuation, the projection on the span of the walls' normals
     and the moment along the walls are each needed for this: without any of them the
-    particles next to a wall or an edge are off by 1 to 60 m/s^2."""
-    case, stepper = closed_tank_stepper()
+    particles next to a wall or an edge are off by 1 to 60 m/s^2. The same behind a plate
+    one layer thick (0.56 m/s^2 next to it without the points seen past it)."""
+    case, stepper = closed_tank_stepper(name)
     s = stepper.state
     fluid = s.kind == Kind.FLUID
     d0 = case.particles.d0

@@ -1,6 +1,7 @@
 """Walls of any orientation from their signed distance (geometry/shapes.py, geometry/walls.py):
 checked against the tank builder they generalise, against the plane's own area and normal on a
-plane that crosses the lattice, against the exact distance to a paraboloid, and on bad input."""
+plane that crosses the lattice, against the exact distance to a paraboloid and to a turned box,
+and on bad input."""
 
 import math
 import tomllib
@@ -15,7 +16,7 @@ import tomli_w
 from debrismps.case import CaseError, estimate_particles, load_case, parse_case
 from debrismps.cli import main
 from debrismps.geometry import build, build_tank, wall_names
-from debrismps.geometry.shapes import HalfSpace, Paraboloid
+from debrismps.geometry.shapes import Box, HalfSpace, Paraboloid
 from debrismps.geometry.tank import TANK_WALLS
 from debrismps.geometry.walls import build_walls
 from debrismps.geometry.walls import estimate_particles as walls_estimate
@@ -80,8 +81,50 @@ def test_paraboloid_distance_is_the_exact_distance_to_first_order():
     assert np.max(np.linalg.norm(n - exact_normal, axis=1)) < 0.03 / 0.5 * 1.1
 
 
+def test_box_distance_is_the_exact_distance_inside_and_out_and_its_normal_the_gradient():
+    box = Box((0.1, 0.2, 0.3), (0.2, 0.1, 0.04), 30.0)
+    points = np.array(box.centre) + np.random.default_rng(7).uniform(
+        -1.0, 1.0, size=(20_000, 3)) * [0.15, 0.15, 0.04]  # a ninth of them inside
+    d, n = box.distance(points)
+    # the oracle: the point in the box's axes, clamped into it (outside), or the least gap to
+    # a face (inside)
+    c, s = math.cos(math.radians(30.0)), math.sin(math.radians(30.0))
+    x = points - box.centre
+    local = np.stack([c * x[:, 0] + s * x[:, 1], -s * x[:, 0] + c * x[:, 1], x[:, 2]], axis=1)
+    half = 0.5 * np.array(box.size)
+    inside = np.all(np.abs(local) <= half, axis=1)
+    exact = np.where(inside, -np.min(half - np.abs(local), axis=1),
+                     np.linalg.norm(local - np.clip(local, -half, half), axis=1))
+    assert 1000 < np.count_nonzero(inside) < 5000
+    assert np.max(np.abs(d - exact)) < 1e-15
+    # the normal is the distance's gradient (central differences, error ~ h^2 / radius of
+    # curvature of the level sets near an edge; 1e-6 where none lies within h)
+    h = 1e-7
+    gradient = np.stack([(box.distance(points + h * e)[0] - box.distance(points - h * e)[0])
+                         / (2 * h) for e in np.eye(3)], axis=1)
+    assert np.median(np.linalg.norm(gradient - n, axis=1)) < 1e-6
+    assert np.linalg.norm(n, axis=1) == pytest.approx(np.ones(len(points)), rel=1e-12)
+
+
+@pytest.mark.parametrize("name, thickness", [("plate_in_a_tank", 1), ("block_in_a_tank", 5)])
+def test_a_plate_is_one_layer_facing_the_water_and_a_block_its_layers(name, thickness):
+    case = load_case(EXAMPLES / f"{name}.toml")
+    d0 = case.particles.d0
+    state, _ = build(case)
+    index = wall_names(case).index(name.split("_")[0])
+    mine = state.wall == index
+    x = np.unique(np.round(state.position[mine, 0] / d0 - 0.5).astype(int))
+    assert np.array_equal(x, 20 + np.arange(thickness))  # x = (i + 1/2) d0 from 0.2 m on
+    facing_water = mine & (state.position[:, 0] < 0.2 + d0)
+    assert np.all(state.normal[facing_water] == [-1.0, 0.0, 0.0])
+    # the first layer behind the plate's face alone, clear of the side walls and the bed:
+    # 12 columns across 0.12 m, 25 rows up to the box's top at 0.25 m, d0^2 each
+    assert state.wall_area[facing_water].sum() == pytest.approx(12 * 25 * d0 * d0)
+    assert not np.any((state.kind == Kind.FLUID) & (state.position[:, 0] > 0.2))
+
+
 @pytest.mark.parametrize("name", ["closed_tank", "closed_tank_inclined", "lake_in_a_bowl",
-                                  "slump_bingham"])
+                                  "slump_bingham", "plate_in_a_tank"])
 def test_the_estimate_on_a_coarser_lattice_is_within_ten_percent(name):
     case = load_case(EXAMPLES / f"{name}.toml")
     g = case.geometry
@@ -179,6 +222,41 @@ def test_bad_walls_geometry_is_refused_with_the_key(change, words):
 def test_a_wall_that_changes_along_a_periodic_axis_is_refused(change, words):
     with pytest.raises(CaseError, match=words):
         parse_case(_raw(**change))
+
+
+def test_a_box_thinner_than_a_layer_or_short_of_a_periodic_box_is_refused():
+    raw = tomllib.loads((EXAMPLES / "plate_in_a_tank.toml").read_text())
+    raw["geometry"]["walls"][3]["size"] = [0.005, 0.2, 0.29]
+    with pytest.raises(CaseError, match=r"walls\[3\] \('plate'\): size = \[0.005, 0.2, "
+                                        r"0.29\] m is thinner than one particle layer"):
+        parse_case(raw)
+    raw["geometry"]["walls"][3]["size"] = [0.01, 0.2, 0.0]
+    with pytest.raises(CaseError, match=r"geometry.walls.3.size.2: Input should be greater than 0"):
+        parse_case(raw)
+    raw["geometry"]["walls"][3]["size"] = [0.01, 0.2, 0.29]
+    raw["geometry"]["periodic"] = [False, True, False]
+    with pytest.raises(CaseError, match="wall 'wall_y_min' changes along the periodic axis y"):
+        parse_case(raw)
+    # without the side walls, periodic across: the plate must reach 3 d0 past the box
+    del raw["geometry"]["walls"][1:3]
+    with pytest.raises(CaseError, match=r"wall 'plate' spans y = \[-0.04, 0.16\] m .* must "
+                                        r"reach 0.03 m \(3 d0\) past the computational box"):
+        parse_case(raw)
+    raw["geometry"]["walls"][1]["size"] = [0.01, 0.26, 0.29]
+    raw["geometry"]["walls"][1]["yaw"] = 10.0
+    with pytest.raises(CaseError, match="'plate' is turned by yaw = 10.0 degrees"):
+        parse_case(raw)
+    raw["geometry"]["walls"][1]["yaw"] = 0.0
+    parse_case(raw)
+
+
+def test_a_misspelt_key_of_a_wall_is_named_with_its_place_and_the_wall_s_keys():
+    raw = tomllib.loads((EXAMPLES / "plate_in_a_tank.toml").read_text())
+    raw["geometry"]["walls"][3]["sise"] = raw["geometry"]["walls"][3].pop("size")
+    with pytest.raises(CaseError) as error:
+        parse_case(raw)
+    assert ("geometry.walls.3.sise: is not a known key; did you mean 'size'? (allowed: shape, "
+            "name, centre, size, yaw, wall)") in str(error.value), str(error.value)
 
 
 def test_a_bowl_tighter_than_two_particles_is_refused():

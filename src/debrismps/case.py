@@ -192,12 +192,49 @@ class ParaboloidWall(Section):
         return Paraboloid(self.vertex, self.radius)
 
 
+class BoxWall(Section):
+    """A solid box (``geometry.shapes.Box``): a block, a plate, a weir."""
+
+    shape: Literal["box"]
+    name: str
+    centre: Vector  # m
+    size: tuple[Positive, Positive, Positive]  # its lengths along its own axes, m
+    yaw: float = 0.0  # its turn about the vertical, from x towards y, degrees
+    wall: WallKind = "noslip"
+
+    def solid(self):
+        from .geometry.shapes import Box
+        return Box(self.centre, self.size, self.yaw)
+
+
 class FluidCylinder(Section):
     """The fluid at t = 0 cut to a vertical cylinder: a column released from a cylindrical
     mould (a slump test, an axisymmetric collapse)."""
 
     axis: tuple[float, float]  # x and y of the cylinder's axis, m
     radius: Positive  # m
+
+
+BOX_MARGIN = 3  # d0 a box reaches past a periodic computational box
+
+
+def _box_spans_periodic_axes(wall, along, lower, upper, margin: float) -> None:
+    """A box in a box periodic along ``along`` must not change along those axes: not turned
+    about the vertical (where x or y is periodic) and reaching ``margin`` (``BOX_MARGIN`` d0)
+    past the box on each of them, so that no wall particle or virtual wall point sees its end
+    faces."""
+    if wall.yaw != 0.0 and {"x", "y"} & set(along):
+        raise ValueError(f"wall {wall.name!r} is turned by yaw = {wall.yaw} degrees and so "
+                         f"changes along the periodic axis {', '.join(along)}; give yaw = 0")
+    for axis in along:
+        k = "xyz".index(axis)
+        low = wall.centre[k] - 0.5 * wall.size[k]
+        high = wall.centre[k] + 0.5 * wall.size[k]
+        if low > lower[k] - margin or high < upper[k] + margin:
+            raise ValueError(f"wall {wall.name!r} spans {axis} = [{low:.6g}, {high:.6g}] m and "
+                             f"so changes along the periodic axis {axis}; a box must reach "
+                             f"{margin:.6g} m ({BOX_MARGIN} d0) past the computational box "
+                             f"[{lower[k]:.6g}, {upper[k]:.6g}] m on either side")
 
 
 class WallsGeometry(Section):
@@ -212,7 +249,8 @@ class WallsGeometry(Section):
     fluid_lower: Vector  # the fluid at t = 0: this box, less the walls, m
     fluid_upper: Vector
     fluid_cylinder: FluidCylinder | None = None
-    walls: tuple[Annotated[Union[PlaneWall, ParaboloidWall], Field(discriminator="shape")], ...]
+    walls: tuple[Annotated[Union[PlaneWall, ParaboloidWall, BoxWall],
+                            Field(discriminator="shape")], ...]
 
     @model_validator(mode="after")
     def _boxes_and_names(self):
@@ -231,11 +269,12 @@ class WallsGeometry(Section):
             raise ValueError("walls = []: give at least one [[geometry.walls]]")
         along = [axis for axis, p in zip("xyz", self.periodic) if p]
         for w in self.walls:
-            if along and (w.shape != "plane" or any(
-                    w.normal["xyz".index(a)] != 0.0 for a in along)):
+            if along and w.shape == "paraboloid" or w.shape == "plane" and any(
+                    w.normal["xyz".index(a)] != 0.0 for a in along):  # boxes: Case._resolvable
                 raise ValueError(f"wall {w.name!r} changes along the periodic axis "
                                  f"{', '.join(along)}: a periodic box needs walls that do not "
-                                 f"(planes whose normal has no {', '.join(along)} part)")
+                                 f"(planes whose normal has no {', '.join(along)} part, "
+                                 f"boxes through it)")
         names = [w.name for w in self.walls]
         doubled = sorted({n for n in names if names.count(n) > 1})
         if doubled:
@@ -459,6 +498,15 @@ class Case(Section):
             if value < 2 * d0:
                 raise ValueError(f"geometry.{name} = {value} m is less than two particles "
                                  f"across at d0 = {d0} m")
+        along = [a for a, p in zip("xyz", getattr(self.geometry, "periodic", ())) if p]
+        for k, w in enumerate(getattr(self.geometry, "walls", ())):
+            if w.shape == "box" and along:
+                _box_spans_periodic_axes(w, along, self.geometry.lower, self.geometry.upper,
+                                         BOX_MARGIN * d0)
+            if w.shape == "box" and min(w.size) < d0:
+                raise ValueError(f"geometry.walls[{k}] ({w.name!r}): size = {list(w.size)} m "
+                                 f"is thinner than one particle layer at d0 = {d0} m, and "
+                                 f"might hold no wall particle; give every size >= d0")
         cutoff = (self.particles.re + self.numerics.neighbour_skin) * d0
         from .geometry.lattice import lattice_period  # the geometry package reads cases
         rotation = getattr(self.geometry, "lattice_rotation", (1, 0, 0, 0))
@@ -572,25 +620,32 @@ def _models_in(annotation) -> list[type[BaseModel]]:
 
 
 def _tag_of(model: type[BaseModel]) -> str | None:
-    """The discriminator value of a union member (its ``type`` or ``law`` literal)."""
-    for name in ("type", "law"):
+    """The discriminator value of a union member (its ``type``, ``law`` or ``shape``
+    literal)."""
+    for name in ("type", "law", "shape"):
         if name in model.model_fields:
             return typing.get_args(model.model_fields[name].annotation)[0]
     return None
 
 
-def _owner_of(loc: tuple, root: type[BaseModel]) -> type[BaseModel] | None:
-    """The model that owns the last key of ``loc`` (used to suggest a misspelt key)."""
+def _walk(loc: tuple, root: type[BaseModel]) -> tuple[list, list[type[BaseModel]]]:
+    """The keys of an error's location without the discriminator values pydantic puts in
+    after a union (``geometry.walls.3.size``, not ``geometry.walls.walls.3.box.size``), and
+    the models the location leads into."""
+    keys: list = []
     candidates: list[type[BaseModel]] = [root]
-    for part in loc[:-1]:
+    for part in loc:
+        if isinstance(part, int):  # an item of a list: the same models
+            keys.append(part)
+            continue
+        tagged = [m for m in candidates if _tag_of(m) == part]
+        if len(candidates) > 1 and tagged:
+            candidates = tagged
+            continue
+        keys.append(part)
         owning = [m for m in candidates if part in m.model_fields]
-        if owning:
-            candidates = _models_in(owning[0].model_fields[part].annotation)
-        else:
-            candidates = [m for m in candidates if _tag_of(m) == part]
-        if not candidates:
-            return None
-    return candidates[0] if len(candidates) == 1 else None
+        candidates = _models_in(owning[0].model_fields[part].annotation) if owning else []
+    return keys, candidates
 
 
 def format_validation_error(error: ValidationError, root: type[BaseModel] | None = None) -> str:
@@ -599,13 +654,14 @@ def format_validation_error(error: ValidationError, root: type[BaseModel] | None
     root = root or case_model()
     lines = []
     for item in error.errors():
-        loc = tuple(p for p in item["loc"] if p not in _union_tags(root))
+        loc, _ = _walk(item["loc"], root)
         key = ".".join(str(p) for p in loc) or f"({root.__name__.lower()})"
         value = item.get("input")
         if item["type"] == "extra_forbidden":
             message = "is not a known key"
-            owner = _owner_of(item["loc"], root)
-            if owner is not None:
+            _, owners = _walk(item["loc"][:-1], root)
+            if len(owners) == 1:
+                owner = owners[0]
                 close = difflib.get_close_matches(str(loc[-1]), list(owner.model_fields), n=1)
                 allowed = ", ".join(owner.model_fields)
                 message += (f"; did you mean '{close[0]}'?" if close else "") + \
@@ -616,16 +672,6 @@ def format_validation_error(error: ValidationError, root: type[BaseModel] | None
         shown = "" if isinstance(value, dict) or value is None else f" (got {value!r})"
         lines.append(f"{key}: {message}{shown}")
     return "\n".join(lines)
-
-
-def _union_tags(root: type[BaseModel]) -> set[str]:
-    """Discriminator values, which pydantic puts into error locations."""
-    tags = set()
-    for field in root.model_fields.values():
-        members = _models_in(field.annotation)
-        if len(members) > 1 or field.discriminator:
-            tags.update(t for t in map(_tag_of, members) if t)
-    return tags
 
 
 def set_override(raw: dict, dotted: str, value: Any) -> None:

@@ -6,12 +6,15 @@ normal of the surface there, pointing out of the solid into the fluid. ``geometr
 builds the wall particles from nothing else, so a terrain's height field or a structure's mesh
 becomes a wall by giving the same two things.
 
-A half-space's distance is exact. A paraboloid's is its vertical gap times the cosine of the
-surface's slope, exact to first order in the distance over the radius of curvature.
+A half-space's and a box's distances are exact. A paraboloid's is its vertical gap times the
+cosine of the surface's slope, exact to first order in the distance over the radius of
+curvature.
 
 The formula of each shape is one compiled function (``physics.wall_surface.surface_distance``),
-which the builders call over arrays of points and the step's walls by their surface call at
-each particle: a shape is a code (``PLANE``, ``PARABOLOID``) and a row of eight parameters.
+which the builders call over arrays of points (``surface_distances``, beside it, so that numba's
+cache of the loop is renewed with the formula) and the step's walls by their surface call at
+each particle: a shape is a code (``PLANE``, ``PARABOLOID``, ``BOX``) and a row of eight
+parameters.
 """
 
 from __future__ import annotations
@@ -19,19 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from ..physics.wall_surface import PARABOLOID, PARAMETERS, PLANE, surface_distance
-
-
-@njit(cache=True)
-def _distances(code, parameters, points):
-    d = np.empty(len(points))
-    n = np.empty((len(points), 3))
-    for k in range(len(points)):
-        d[k], n[k, 0], n[k, 1], n[k, 2] = surface_distance(code, parameters, 0, points[k, 0],
-                                                           points[k, 1], points[k, 2])
-    return d, n
+from ..physics.wall_surface import BOX, PARABOLOID, PARAMETERS, PLANE, surface_distances
 
 
 def _unit(vector) -> np.ndarray:
@@ -50,7 +42,7 @@ class Shape:
 
     def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
-        return _distances(np.array([self.code]), self.parameters()[None, :], points)
+        return surface_distances(np.array([self.code]), self.parameters()[None, :], points)
 
 
 @dataclass(frozen=True)
@@ -83,6 +75,27 @@ class Paraboloid(Shape):
         row = np.zeros(PARAMETERS)
         row[:3] = self.vertex
         row[3] = self.radius
+        return row
+
+
+@dataclass(frozen=True)
+class Box(Shape):
+    """A solid box: ``centre``, ``size`` (its lengths along its own axes) and ``yaw`` (degrees
+    about the vertical from x to y): a block, a plate, a weir, a check dam's wing. A point
+    inside it belongs to its nearest face; on a mid-plane, as in the middle of a plate one
+    lattice layer thick, to the lower of the two faces (its normal down the box's axis)."""
+
+    centre: tuple[float, float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+    code = BOX
+
+    def parameters(self) -> np.ndarray:
+        row = np.zeros(PARAMETERS)
+        row[:3] = self.centre
+        row[3:6] = 0.5 * np.asarray(self.size, dtype=np.float64)
+        angle = np.radians(self.yaw)
+        row[6:8] = np.cos(angle), np.sin(angle)
         return row
 
 

@@ -12,7 +12,10 @@ lies behind the walls (d_k the least signed distance of the walls' surfaces at t
 exact for a cell cut by a plane along the lattice). Under a plane the sums are then a smooth
 function of the particle's distance alone, whatever the plane's angle; where a flat wall lies
 along the lattice and i sits on the lattice, they are the wall particles' sums exactly; at a
-corner the points behind either wall count once.
+corner the points behind either wall count once. A point behind a box, where the segment
+from i passes through it, counts by its distance behind the plane of the box's surface
+nearest to i (``seen_distance``): a plate thinner than re is a wall to the fluid on either
+side of it as a half-space is.
 
 * number density: n_i = sum over the fluid neighbours of w_ij + sum_k phi_k w(|r_k|);
 * pressure gradient: each point pushes along the normal n of the wall, r_k -> P r_k =
@@ -41,6 +44,7 @@ The wall particles stay: the law's, the viscous and the bed's terms take them as
 
 import math
 
+import numpy as np
 from numba import njit
 
 from ..fastmath import FAST_MATH
@@ -50,7 +54,48 @@ from .collision import wall_collision_impulse
 
 PLANE = 0  # parameters: a point of the plane, its unit normal
 PARABOLOID = 1  # parameters: the vertex, the radius of curvature
+BOX = 2  # parameters: the centre, the half-sizes, cos and sin of the turn about z
 PARAMETERS = 8
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _box_distance(p, w, x, y, z):
+    """(d, n) of the box of row w: exact, outside (to the nearest point of a face, an edge or
+    a corner) and inside (to the nearest face; of two faces as near, to within 1e-9 of the
+    size, the first of x, y, z, and on a mid-plane the lower face: a plate whose mid-plane
+    holds lattice points faces down its axis)."""
+    c = p[w, 6]
+    s = p[w, 7]
+    ox = x - p[w, 0]
+    oy = y - p[w, 1]
+    lx = c * ox + s * oy  # the point in the box's own axes
+    ly = -s * ox + c * oy
+    lz = z - p[w, 2]
+    # ties decided to within 1e-9 of the size, so that float noise in a lattice point's
+    # coordinates does not choose the face
+    tie = 1e-9 * max(p[w, 3], p[w, 4], p[w, 5])
+    sx = 1.0 if lx > tie else -1.0
+    sy = 1.0 if ly > tie else -1.0
+    sz = 1.0 if lz > tie else -1.0
+    qx = abs(lx) - p[w, 3]
+    qy = abs(ly) - p[w, 4]
+    qz = abs(lz) - p[w, 5]
+    ex = max(qx, 0.0)
+    ey = max(qy, 0.0)
+    ez = max(qz, 0.0)
+    outside = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if outside > 0.0:
+        nx = sx * ex / outside
+        ny = sy * ey / outside
+        nz = sz * ez / outside
+        d = outside
+    elif qx >= qy - tie and qx >= qz - tie:
+        nx, ny, nz, d = sx, 0.0, 0.0, qx
+    elif qy >= qz - tie:
+        nx, ny, nz, d = 0.0, sy, 0.0, qy
+    else:
+        nx, ny, nz, d = 0.0, 0.0, sz, qz
+    return d, c * nx - s * ny, s * nx + c * ny, nz
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -62,6 +107,8 @@ def surface_distance(code, parameters, w, x, y, z):
         ny = p[w, 4]
         nz = p[w, 5]
         return (x - p[w, 0]) * nx + (y - p[w, 1]) * ny + (z - p[w, 2]) * nz, nx, ny, nz
+    if code[w] == BOX:
+        return _box_distance(p, w, x, y, z)
     dx = x - p[w, 0]
     dy = y - p[w, 1]
     slope_x = dx / p[w, 3]
@@ -70,6 +117,17 @@ def surface_distance(code, parameters, w, x, y, z):
     height = (dx * dx + dy * dy) / (2.0 * p[w, 3])
     return ((z - p[w, 2] - height) / stretch, -slope_x / stretch, -slope_y / stretch,
             1.0 / stretch)
+
+
+@njit(cache=True)
+def surface_distances(code, parameters, points):
+    """(d, n) of shape 0 at each of ``points`` (the builders' loop)."""
+    d = np.empty(len(points))
+    n = np.empty((len(points), 3))
+    for k in range(len(points)):
+        d[k], n[k, 0], n[k, 1], n[k, 2] = surface_distance(code, parameters, 0, points[k, 0],
+                                                           points[k, 1], points[k, 2])
+    return d, n
 
 
 MOST_WALLS = 63  # the walls within reach of a particle are the bits of one int64
@@ -97,6 +155,49 @@ def least_distance(code, parameters, within, x, y, z):
             d, _, _, _ = surface_distance(code, parameters, w, x, y, z)
             least = min(least, d)
     return least
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _slab(start, step, half, entry, leaving):
+    """The interval of t in [entry, leaving] over which start + t step lies within
+    [-half, half] along one axis (empty: entry > leaving)."""
+    if step == 0.0:
+        return (entry, leaving) if abs(start) <= half else (1.0, 0.0)
+    a = (-half - start) / step
+    b = (half - start) / step
+    return max(entry, min(a, b)), min(leaving, max(a, b))
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _passes_through_box(p, w, x, y, z, ox, oy, oz):
+    """Whether the segment from (x, y, z) to (x + ox, y + oy, z + oz) passes through the box
+    of row w (the slab test, in the box's own axes)."""
+    c = p[w, 6]
+    s = p[w, 7]
+    sx = x - p[w, 0]
+    sy = y - p[w, 1]
+    entry, leaving = _slab(c * sx + s * sy, c * ox + s * oy, p[w, 3], 0.0, 1.0)
+    entry, leaving = _slab(-s * sx + c * sy, -s * ox + c * oy, p[w, 4], entry, leaving)
+    entry, leaving = _slab(z - p[w, 2], oz, p[w, 5], entry, leaving)
+    return entry <= leaving
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def seen_distance(code, parameters, within, d, d0, x, y, z, ox, oy, oz):
+    """The signed distance d of the point (x, y, z) + (ox, oy, oz) as particle i at (x, y, z)
+    sees it: where the segment from i passes through a box, the lesser of d and the point's
+    distance behind the plane of that box's surface nearest to i, d_i + r . n_i (the plane
+    supports the convex box), so that a plate thinner than re is a wall to i as a half-space
+    is, past its far face and within it. Only where d > -d0/2, where the point would not
+    count in full. A plane's or a bowl's fluid side is convex: nothing in it lies behind
+    them."""
+    if d > -0.5 * d0:
+        for w in range(code.shape[0]):
+            if (within >> w) & 1 and code[w] == BOX and _passes_through_box(
+                    parameters, w, x, y, z, ox, oy, oz):
+                di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
+                d = min(d, di + ox * nx + oy * ny + oz * nz)
+    return d
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -155,7 +256,9 @@ def virtual_wall_sums(position, code, parameters, offsets, d0, re, body_force, d
             ox = offsets[k, 0]
             oy = offsets[k, 1]
             oz = offsets[k, 2]
-            d = least_distance(code, parameters, within, x + ox, y + oy, z + oz)
+            d = seen_distance(code, parameters, within,
+                              least_distance(code, parameters, within, x + ox, y + oy, z + oz),
+                              d0, x, y, z, ox, oy, oz)
             phi = min(max(0.5 - d / d0, 0.0), 1.0)
             r2 = ox * ox + oy * oy + oz * oz
             w = phi * weight(math.sqrt(r2), re)

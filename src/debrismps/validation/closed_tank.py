@@ -1,8 +1,11 @@
 """Still water in a closed container of plane walls, every wall judged (docs/walls.md).
 
 ``closed_tank``: a box closed on all four sides; ``closed_tank_inclined``: its end wall leans
-out at 30 degrees from the vertical and crosses the lattice. Both are ``walls`` geometries whose
-walls are planes, so every reference below is computed from the planes alone. Water at rest
+out at 30 degrees from the vertical and crosses the lattice; ``plate_in_a_tank`` and
+``block_in_a_tank``: its end wall a plate one particle layer thick or a block five thick, dry
+behind. All are ``walls`` geometries whose walls are planes or boxes, each box holding the
+water back by one face, so every reference below is computed from the planes and those faces
+alone. Water at rest
 with its surface at z = H (H such that the container holds the fluid's volume N d0^3 below
 it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
@@ -19,7 +22,9 @@ it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
 The metric is the largest relative error of all of them, to stay within 5 %, and a horizontal
 wall's load within 2 % (``BED_TOLERANCE``, scaled to 5 %): under a horizontal wall's uniform
-pressure the load does not depend on how the pressure varies near the walls.
+pressure the load does not depend on how the pressure varies near the walls. Behind a box no
+fluid particle may pass its far face at any sampled step: the most found there at once is
+added to the metric, so that one fails the case.
 """
 
 from __future__ import annotations
@@ -45,11 +50,44 @@ BED_TOLERANCE = 0.02
 AVERAGE_FROM = 0.4  # s: the start-up sloshing has been damped
 
 
-def _planes(case) -> list[tuple[str, np.ndarray, np.ndarray]]:
-    """(name, point, unit normal into the fluid) of each wall."""
-    return [(w.name, np.asarray(w.point, dtype=float),
-             np.asarray(w.normal, dtype=float) / np.linalg.norm(w.normal))
-            for w in case.geometry.walls]
+def _box_face(wall, inside: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(point, unit normal, the box's thickness along it) of the face of the box ``wall``
+    that has the point ``inside`` the water in front of it (the one face that holds the water
+    back)."""
+    angle = np.radians(wall.yaw)
+    axes = np.array([[np.cos(angle), np.sin(angle), 0.0], [-np.sin(angle), np.cos(angle), 0.0],
+                     [0.0, 0.0, 1.0]])
+    centre = np.asarray(wall.centre, dtype=float)
+    faces = [(centre + sign * 0.5 * size * axis, sign * axis, size)
+             for axis, size in zip(axes, wall.size) for sign in (-1.0, 1.0)]
+    facing = [face for face in faces if (inside - face[0]) @ face[1] > 0.0]
+    if len(facing) != 1:
+        raise ValueError(f"box wall {wall.name!r} does not hold the water back by one face")
+    return facing[0]
+
+
+def _planes(case, inside: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """(name, point, unit normal into the fluid) of each wall: a plane, or the face of a box
+    that holds the water back (``inside`` a point of the water)."""
+    planes = []
+    for w in case.geometry.walls:
+        if w.shape == "box":
+            point, normal, _ = _box_face(w, inside)
+        else:
+            point, normal = np.asarray(w.point, dtype=float), np.asarray(w.normal, dtype=float)
+        planes.append((w.name, point, normal / np.linalg.norm(normal)))
+    return planes
+
+
+def _crossed(case, inside: np.ndarray, position: np.ndarray) -> int:
+    """How many of the fluid particles at ``position`` lie past the far face of a box wall
+    that holds the water back."""
+    crossed = 0
+    for w in case.geometry.walls:
+        if w.shape == "box":
+            point, normal, thickness = _box_face(w, inside)
+            crossed += int(np.count_nonzero((position - point) @ normal < -thickness))
+    return crossed
 
 
 def _water(planes, level: float, inside: np.ndarray) -> np.ndarray:
@@ -112,11 +150,11 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     case = example_case(name, overrides)
     d0 = case.particles.d0
     rho_g = case.fluid.density * case.gravity.magnitude
-    planes = _planes(case)
     sim = simulation_for(case, progress)
     loads = WallLoads.attached_to(sim.stepper, case.output.wall_force_every)
     fluid = sim.state.kind == Kind.FLUID
     inside = sim.state.position[fluid].mean(axis=0)
+    planes = _planes(case, inside)
     depth = surface_level(planes, fluid.sum() * d0**3, inside)
     expected = face_loads(planes, depth, rho_g, inside)
     sides = [k for k, (_, _, normal) in enumerate(planes) if abs(normal[2]) < 1.0 - 1e-9]
@@ -125,14 +163,16 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     start = min(AVERAGE_FROM, 0.5 * case.time.end_time)
     sums = {}
     samples = [0]
+    crossed = [0]
 
     def accumulate(s) -> None:
-        if s.time < start:
-            loads.take()  # the loads of the start-up are not judged
-            return
         st = s.state
         fluid = st.kind == Kind.FLUID
         position = st.position[fluid]
+        crossed[0] = max(crossed[0], _crossed(case, inside, position))
+        if s.time < start:
+            loads.take()  # the loads of the start-up are not judged
+            return
         near = {k: (position - planes[k][1]) @ planes[k][2] < d0 for k in sides}
         columns = {planes[k][0]: near[k] for k in sides}
         columns["corners"] = np.count_nonzero(np.stack(list(near.values())), axis=0) >= 2
@@ -168,6 +208,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
             errors += [walls[wall]["force_error"], walls[wall]["centre_error"]]
         else:
             errors.append(walls[wall]["force_error"] / BED_TOLERANCE * TOLERANCE)
+    errors.append(float(crossed[0]))  # one particle past a box that holds the water fails
     value = float(np.max(errors)) if outcome.status == "completed" else float("nan")  # NaN fails
 
     png = figure_path(out, name)
@@ -188,6 +229,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
                           "depth_m": depth, "d0": d0, "status": outcome.status,
                           "load_samples": sampled, "pressure_samples": samples[0],
                           "walls": walls, "column_errors": column_error,
+                          "most_particles_past_a_box": crossed[0],
                           "column_layer_errors": {
                               n: (np.abs(p - exact) / exact)[judged].tolist()
                               for n, p in columns.items()}},
@@ -198,3 +240,15 @@ def run_inclined(out: Path, progress: bool = True, d0: float | None = None,
                  end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
     """``closed_tank_inclined``: the end wall at x = 0.2 m leaning out at 30 degrees."""
     return run(out, progress, d0, end_time, numerics, name="closed_tank_inclined")
+
+
+def run_plate(out: Path, progress: bool = True, d0: float | None = None,
+              end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
+    """``plate_in_a_tank``: the end wall a plate one particle layer thick, dry behind."""
+    return run(out, progress, d0, end_time, numerics, name="plate_in_a_tank")
+
+
+def run_block(out: Path, progress: bool = True, d0: float | None = None,
+              end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
+    """``block_in_a_tank``: the end wall a block five particle layers thick, dry behind."""
+    return run(out, progress, d0, end_time, numerics, name="block_in_a_tank")

@@ -16,6 +16,8 @@ CASES = {
     "hydrostatic": hydrostatic.run,
     "closed_tank": closed_tank.run,
     "closed_tank_inclined": closed_tank.run_inclined,
+    "plate_in_a_tank": closed_tank.run_plate,
+    "block_in_a_tank": closed_tank.run_block,
     "lake_in_a_bowl": lake_at_rest.run,
     "poiseuille": poiseuille.run,
     "dam_break": dam_break.run,
