@@ -49,6 +49,7 @@ CASES = {
     "hydrostatic": lambda out: hydrostatic.run(out, progress=False),
     "closed_tank": lambda out: closed_tank.run(out, progress=False),
     "closed_tank_inclined": lambda out: closed_tank.run_inclined(out, progress=False),
+    "plate_in_a_tank": lambda out: closed_tank.run_plate(out, progress=False),
     "poiseuille": lambda out: poiseuille.run(out, progress=False),
     "dam_break": lambda out: dam_break.run(out, progress=False),
     "uniform_tsubaki": lambda out: uniform_flow.run_tsubaki(out, progress=False),

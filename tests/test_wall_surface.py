@@ -30,8 +30,8 @@ def offsets() -> np.ndarray:
 
 def number_density_of_walls(shapes, point) -> float:
     code, parameters = shape_table(shapes)
-    return virtual_wall_sums(np.array([point], dtype=np.float64), code, parameters, offsets(),
-                             D0, KERNEL.re, GRAVITY, 1000.0, 0.0, 0.0, False, 0)[0]
+    return virtual_wall_sums(np.array([point], dtype=np.float64), code, parameters, D0,
+                             KERNEL.re, GRAVITY, 1000.0, 0.0, 0.0, False, 0)[0]
 
 
 @pytest.mark.parametrize("height", [0.5, 1.5, 2.5])
@@ -42,6 +42,27 @@ def test_the_points_are_the_wall_particles_of_a_wall_along_the_lattice(height):
     wall = sum(KERNEL.re / np.linalg.norm(o) - 1.0 for o in offsets() if point[2] + o[2] < 0)
     found = number_density_of_walls([HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))], point)
     assert found == pytest.approx(wall, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("height", [0.3, 0.4, 0.45, 0.55, 0.7, 1.2])
+def test_the_points_keep_the_wall_particles_geometry_off_the_lattice(height):
+    """A particle at any distance from a bed along the lattice, over a lattice site: the
+    points' number density and their push per unit pressure along the normal are the wall
+    particles' (the lattice's points behind the bed, fixed on it), to round-off: the push
+    grows as the particle nears the wall, as the wall particles' does (points that moved
+    with the particle in whole cells gave a push constant below d0/2, docs/walls.md)."""
+    point = np.array([0.0, 0.0, height]) * D0
+    g = np.arange(-4, 5)
+    sites = np.array([(a, b, -(m + 0.5)) for a in g for b in g for m in range(4)]) * D0
+    r = sites - point
+    d = np.linalg.norm(r, axis=1)
+    w = np.where(d < KERNEL.re, KERNEL.re / d - 1.0, 0.0)
+    code, parameters = shape_table([HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))])
+    zs, cx, cy, cz = virtual_wall_sums(np.array([point]), code, parameters, D0, KERNEL.re,
+                                       np.zeros(3), 1000.0, 1.0, 0.0, True, 0)[:4]
+    assert zs == pytest.approx(w.sum(), rel=1e-12)
+    assert cz == pytest.approx((w / d**2 * r[:, 2]).sum(), rel=1e-12)
+    assert abs(cx) < 1e-9 * abs(cz) and abs(cy) < 1e-9 * abs(cz)
 
 
 def test_the_points_under_a_plane_across_the_lattice_depend_on_the_distance_alone():

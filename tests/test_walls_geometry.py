@@ -231,7 +231,7 @@ def test_a_box_thinner_than_a_layer_or_short_of_a_periodic_box_is_refused():
                                         r"0.29\] m is thinner than one particle layer"):
         parse_case(raw)
     raw["geometry"]["walls"][3]["size"] = [0.01, 0.2, 0.0]
-    with pytest.raises(CaseError, match=r"geometry.walls.3.size.2: Input should be greater than 0"):
+    with pytest.raises(CaseError, match=r"geometry.walls.3.size.2: Input should be greater"):
         parse_case(raw)
     raw["geometry"]["walls"][3]["size"] = [0.01, 0.2, 0.29]
     raw["geometry"]["periodic"] = [False, True, False]

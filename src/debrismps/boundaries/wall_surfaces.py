@@ -3,21 +3,18 @@ the step's density and pressure passes the walls' shapes (``physics.wall_surface
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..geometry.shapes import shape_table
 from ..geometry.tank import TIE
 from ..kinds import Kind
 from ..physics.wall_surface import MOST_WALLS
-from ..operators.kernel import lattice_offsets
 from ..step.declare import PlugIn
 
 
 class WallSurfaces(PlugIn):
     """The shapes of the walls (``geometry.shapes``), each with the index of its named wall
-    (``ParticleState.wall``), and the lattice's offsets within re, the virtual wall points."""
+    (``ParticleState.wall``)."""
 
     def __init__(self, shapes, walls):
         self.shapes = tuple(shapes)
@@ -38,7 +35,4 @@ class WallSurfaces(PlugIn):
         return keep
 
     def constants(self, kernel, domain, cutoff: float) -> dict:
-        offsets = lattice_offsets(math.ceil(kernel.re / kernel.d0) + 1) * kernel.d0
-        within = np.linalg.norm(offsets, axis=1) < kernel.re
-        return {"surface_code": self.code, "surface_parameters": self.parameters,
-                "surface_offsets": np.ascontiguousarray(offsets[within])}
+        return {"surface_code": self.code, "surface_parameters": self.parameters}

@@ -51,15 +51,15 @@ def correct_renormalised_at(neighbourhood, velocity, pressure, n0, form, density
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
 def correct_surface_at(neighbourhood, velocity, pressure, n0, form, density, dt, d0,
-                       body_force, surface_code, surface_parameters, surface_offsets,
+                       body_force, surface_code, surface_parameters,
                        position_out, velocity_out, i):
     """Steps 6-7 for particle i with the walls by their surface (``physics.wall_surface``):
     the fluid neighbours' sum, the virtual wall points' push, the moment along the walls."""
     gx, gy, gz, shift = gradient_sums(neighbourhood, pressure, form, False, True, i)
     wall = hydrostatic_estimate(neighbourhood, pressure, body_force, density, i)
     _, cx, cy, cz, t00, t01, t02, t11, t12, t22 = virtual_wall_sums(
-        neighbourhood[0], surface_code, surface_parameters, surface_offsets, d0,
-        neighbourhood[5], body_force, density, wall, shift, True, i)
+        neighbourhood[0], surface_code, surface_parameters, d0, neighbourhood[5], body_force,
+        density, wall, shift, True, i)
     scale = DIMENSIONS / n0
     gx, gy, gz = renormalised(gx + cx, gy + cy, gz + cz, t00, t01, t02, t11, t12, t22, scale)
     moved_by(neighbourhood[0], velocity, scale * gx, scale * gy, scale * gz, density, dt,

@@ -5,19 +5,21 @@ of from the wall particles on the lattice.
 
 A wall particle on the lattice under a surface that crosses it stands on a staircase, and a
 fluid particle sees its number density, its push and its collisions jump from step to step
-(docs/walls.md, "Walls that cross the lattice"). Here particle i sees instead a lattice of
-virtual wall points that moves with it: the points x_i + r_k, r_k the lattice's offsets
-within re, each counted with the fraction phi_k = clamp(1/2 - d_k/d0, 0, 1) of its cell that
-lies behind the walls (d_k the least signed distance of the walls' surfaces at the point;
-exact for a cell cut by a plane along the lattice). Under a plane the sums are then a smooth
-function of the particle's distance alone, whatever the plane's angle; where a flat wall lies
-along the lattice and i sits on the lattice, they are the wall particles' sums exactly; at a
-corner the points behind either wall count once. A point behind a box, where the segment
-from i passes through it, counts by its distance behind the plane of the box's surface
-nearest to i (``seen_distance``): a plate thinner than re is a wall to the fluid on either
-side of it as a half-space is.
+(docs/walls.md, "Walls that cross the lattice"). Here each wall within reach of particle i
+lays under it the wall particles' lattice along its plane at i's nearest surface point:
+layers (m + 1/2) d0 behind that plane, the lattice's offsets along it, which slide with i
+along the wall but keep their depth, so that the points push harder as i nears the wall, as
+fixed wall particles do (``virtual_wall_sums``). Along an edge or in a corner each wall's
+lattice is anchored to the surface of the wall next to it (``_anchored``), so that the two
+meet as the wall particles' lattices do, and a point belongs to the wall it lies deepest
+behind (``_owned_by``: counted once). Under a plane the sums are a smooth function of the
+particle's distance alone, whatever the plane's angle; where a flat wall lies along the
+lattice they are the wall particles' sums at any distance. A point counts where it lies in
+its wall's solid, or behind it as i sees it: where the segment from i passes through a box
+(``seen_distance``), so that a plate thinner than re is a wall to the fluid on either side of
+it as a half-space is, while past a box's convex edge nothing counts that i sees around it.
 
-* number density: n_i = sum over the fluid neighbours of w_ij + sum_k phi_k w(|r_k|);
+* number density: n_i = sum over the fluid neighbours of w_ij + sum_k w(|r_k|);
 * pressure gradient: each point pushes along the normal n of the wall, r_k -> P r_k =
   (r_k . n) n as a wall particle does (``wall_pressure = "normal"``); next to two walls
   (along an edge) or three (in a corner) along the span of their normals, P the projection
@@ -31,7 +33,7 @@ side of it as a half-space is.
   whose own pressure is 0 next to a wall got no push back from it (docs/walls.md). The
   gradient along the walls, which the projection cuts by the points' share of the moment, is
   solved with
-  M = I - (Ds/n0) sum_k phi_k t_k (x) t_k w_k/|r_k|^2, t_k = r_k - P r_k
+  M = I - (Ds/n0) sum_k t_k (x) t_k w_k/|r_k|^2, t_k = r_k - P r_k
   (``operators.gradient.renormalised``): a pressure linear along the wall has its gradient
   back, and a hydrostatic one is exact next to a wall of any angle, along its edges and in
   its corners;
@@ -146,18 +148,6 @@ def walls_within(code, parameters, reach, x, y, z):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def least_distance(code, parameters, within, x, y, z):
-    """The least signed distance at (x, y, z) of the walls ``within`` (``walls_within``'s
-    bits); 1e300 where there are none (not math.inf: the fast-math flags assume none)."""
-    least = 1e300
-    for w in range(code.shape[0]):
-        if (within >> w) & 1:
-            d, _, _, _ = surface_distance(code, parameters, w, x, y, z)
-            least = min(least, d)
-    return least
-
-
-@njit(inline="always", fastmath=FAST_MATH, cache=True)
 def _slab(start, step, half, entry, leaving):
     """The interval of t in [entry, leaving] over which start + t step lies within
     [-half, half] along one axis (empty: entry > leaving)."""
@@ -183,20 +173,18 @@ def _passes_through_box(p, w, x, y, z, ox, oy, oz):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def seen_distance(code, parameters, within, d, d0, x, y, z, ox, oy, oz):
-    """The signed distance d of the point (x, y, z) + (ox, oy, oz) as particle i at (x, y, z)
-    sees it: where the segment from i passes through a box, the lesser of d and the point's
-    distance behind the plane of that box's surface nearest to i, d_i + r . n_i (the plane
-    supports the convex box), so that a plate thinner than re is a wall to i as a half-space
-    is, past its far face and within it. Only where d > -d0/2, where the point would not
-    count in full. A plane's or a bowl's fluid side is convex: nothing in it lies behind
-    them."""
-    if d > -0.5 * d0:
-        for w in range(code.shape[0]):
-            if (within >> w) & 1 and code[w] == BOX and _passes_through_box(
-                    parameters, w, x, y, z, ox, oy, oz):
-                di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
-                d = min(d, di + ox * nx + oy * ny + oz * nz)
+def seen_distance(code, parameters, within, d, x, y, z, ox, oy, oz):
+    """The signed distance d of the point (x, y, z) + (ox, oy, oz) to the walls ``within`` as
+    particle i at (x, y, z) sees it: where the segment from i passes through a box, the lesser
+    of d and the point's distance behind the plane of that box's surface nearest to i,
+    d_i + r . n_i (negative: the plane supports the convex box), so that a plate thinner than
+    re is a wall to i as a half-space is, past its far face and within it. A plane's or a
+    bowl's fluid side is convex: nothing in it lies behind them."""
+    for w in range(code.shape[0]):
+        if (within >> w) & 1 and code[w] == BOX and _passes_through_box(
+                parameters, w, x, y, z, ox, oy, oz):
+            di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
+            d = min(d, di + ox * nx + oy * ny + oz * nz)
     return d
 
 
@@ -233,50 +221,138 @@ def normals_within(code, parameters, within, x, y, z):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def virtual_wall_sums(position, code, parameters, offsets, d0, re, body_force, density,
+def _tangents(nx, ny, nz):
+    """Two unit vectors that span the plane normal to the unit vector n: along the wall,
+    the lattice's axes where n is one of them."""
+    ax = abs(nx)
+    ay = abs(ny)
+    az = abs(nz)
+    if az >= ax and az >= ay:  # the axis after n's nearest, projected on the plane
+        ex, ey, ez = 1.0, 0.0, 0.0
+    elif ax >= ay:
+        ex, ey, ez = 0.0, 1.0, 0.0
+    else:
+        ex, ey, ez = 0.0, 0.0, 1.0
+    dot = ex * nx + ey * ny + ez * nz
+    ax = ex - dot * nx
+    ay = ey - dot * ny
+    az = ez - dot * nz
+    length = math.sqrt(ax * ax + ay * ay + az * az)
+    ax /= length
+    ay /= length
+    az /= length
+    return ax, ay, az, ny * az - nz * ay, nz * ax - nx * az, nx * ay - ny * ax
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _anchored(code, parameters, within, wall, tx, ty, tz, d0, x, y, z):
+    """The shift along the unit tangent t of wall ``wall``'s lattice under i at (x, y, z)
+    that puts its points (k + 1/2) d0 from the surface of another wall within reach whose
+    normal lies along t (the next wall of an edge or a corner), so that the two walls'
+    lattices meet as the wall particles' do; 0 where none does. The lattice slides with i:
+    the shift's jumps by d0 leave its points where they were."""
+    for v in range(code.shape[0]):
+        if v != wall and (within >> v) & 1:
+            s, nx, ny, nz = surface_distance(code, parameters, v, x, y, z)
+            along = nx * tx + ny * ty + nz * tz
+            if abs(along) > 1.0 - 1e-9:
+                gap = 0.5 * d0 - s
+                gap -= d0 * math.floor(gap / d0 + 0.5)  # in [-d0/2, d0/2)
+                return gap if along > 0.0 else -gap
+    return 0.0
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _owned_by(code, parameters, within, wall, depth, x, y, z, ox, oy, oz, tie):
+    """Whether the point (x, y, z) + (ox, oy, oz), ``depth`` (< 0) behind wall ``wall``'s
+    plane, belongs to that wall: it lies deeper behind it than behind every other wall within
+    reach as particle i at (x, y, z) sees them (``seen_distance``; to ``tie``, and as deep:
+    the wall listed first), as a wall particle belongs to its wall."""
+    for v in range(code.shape[0]):
+        if v != wall and (within >> v) & 1:
+            d, _, _, _ = surface_distance(code, parameters, v, x + ox, y + oy, z + oz)
+            d = seen_distance(code, parameters, 1 << v, d, x, y, z, ox, oy, oz)
+            if d < depth - tie or (d <= depth + tie and v < wall):
+                return False
+    return True
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
                       pressure_i, shift, gradient, i):
-    """The virtual wall points' sums at particle i: (sum phi w, then, with ``gradient``, the
-    points' part of the gradient sum, sum phi f (p_k + shift) P r with f = w/|r|^2, P the
+    """The virtual wall points' sums at particle i: (sum w, then, with ``gradient``, the
+    points' part of the gradient sum, sum f (p_k + shift) P r with f = w/|r|^2, P the
     projection on the normals of the walls within reach of i (``normals_within``) and
     p_k = max(p_i + rho g . P r, 0) (``pressure_i`` = p_i, ``shift`` = -p_ref of the
     gradient's form), and the six components t00, t01, t02, t11, t12, t22 of the moment
-    sum phi f t (x) t, t = r - P r); zeros beyond the walls' reach."""
+    sum f t (x) t, t = r - P r); zeros beyond the walls' reach.
+
+    Each wall within reach lays under i the wall particles' lattice along its plane at i's
+    nearest surface point: layers (m + 1/2) d0 behind it, the lattice's offsets along it
+    (anchored to the next wall of an edge or a corner, ``_anchored``), so that the points
+    keep the wall particles' geometry along the normal (their push grows as i nears the
+    wall). A point counts where it belongs to that wall (``_owned_by``) and lies in its solid
+    or behind it as i sees it (``seen_distance``: past a thin plate, not past a convex
+    edge)."""
     x = position[i, 0]
     y = position[i, 1]
     z = position[i, 2]
     zs = 0.0
     cx = cy = cz = 0.0
     t00 = t01 = t02 = t11 = t12 = t22 = 0.0
-    # no point within re of i lies behind a wall farther than re + d0/2: only the walls
-    # within that reach are asked at the points
     within = walls_within(code, parameters, re + 0.5 * d0, x, y, z)
     if within != 0:
         ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, within, x, y, z)
-        for k in range(offsets.shape[0]):
-            ox = offsets[k, 0]
-            oy = offsets[k, 1]
-            oz = offsets[k, 2]
-            d = seen_distance(code, parameters, within,
-                              least_distance(code, parameters, within, x + ox, y + oy, z + oz),
-                              d0, x, y, z, ox, oy, oz)
-            phi = min(max(0.5 - d / d0, 0.0), 1.0)
-            r2 = ox * ox + oy * oy + oz * oz
-            w = phi * weight(math.sqrt(r2), re)
-            zs += w
-            if gradient:
-                f = w / r2
-                tx, ty, tz = _orthogonal_part(ox, oy, oz, ux, uy, uz, vx, vy, vz)
-                tx, ty, tz = _orthogonal_part(tx, ty, tz, wx, wy, wz, 0.0, 0.0, 0.0)
-                px = ox - tx
-                py = oy - ty
-                pz = oz - tz
-                lift = density * (body_force[0] * px + body_force[1] * py + body_force[2] * pz)
-                pushed = f * (max(pressure_i + lift, 0.0) + shift)
-                cx += pushed * px
-                cy += pushed * py
-                cz += pushed * pz
-                t00, t01, t02, t11, t12, t22 = moment_added(t00, t01, t02, t11, t12, t22, f, tx,
-                                                            ty, tz)
+        reach = int(math.ceil(re / d0 + 0.5))  # an anchored lattice is shifted by d0/2
+        tie = 1e-9 * d0
+        for wall in range(code.shape[0]):
+            if not (within >> wall) & 1:
+                continue
+            s, nx, ny, nz = surface_distance(code, parameters, wall, x, y, z)
+            ax, ay, az, bx, by, bz = _tangents(nx, ny, nz)
+            shift_a = _anchored(code, parameters, within, wall, ax, ay, az, d0, x, y, z)
+            shift_b = _anchored(code, parameters, within, wall, bx, by, bz, d0, x, y, z)
+            for m in range(reach + 1):
+                depth = -(m + 0.5) * d0
+                along = depth - s  # the layer's offset from i along the normal
+                if along <= -re:
+                    break
+                for a in range(-reach, reach + 1):
+                    for b in range(-reach, reach + 1):
+                        ea = a * d0 + shift_a
+                        eb = b * d0 + shift_b
+                        ox = ea * ax + eb * bx + along * nx
+                        oy = ea * ay + eb * by + along * ny
+                        oz = ea * az + eb * bz + along * nz
+                        r2 = ox * ox + oy * oy + oz * oz
+                        if r2 >= re * re:
+                            continue
+                        inside, _, _, _ = surface_distance(code, parameters, wall, x + ox,
+                                                           y + oy, z + oz)
+                        if seen_distance(code, parameters, 1 << wall, inside, x, y, z, ox, oy,
+                                         oz) > 0.0:
+                            continue
+                        if not _owned_by(code, parameters, within, wall, depth, x, y, z, ox,
+                                         oy, oz, tie):
+                            continue
+                        w = weight(math.sqrt(r2), re)
+                        zs += w
+                        if gradient:
+                            f = w / r2
+                            tx, ty, tz = _orthogonal_part(ox, oy, oz, ux, uy, uz, vx, vy, vz)
+                            tx, ty, tz = _orthogonal_part(tx, ty, tz, wx, wy, wz, 0.0, 0.0,
+                                                          0.0)
+                            px = ox - tx
+                            py = oy - ty
+                            pz = oz - tz
+                            lift = density * (body_force[0] * px + body_force[1] * py
+                                              + body_force[2] * pz)
+                            pushed = f * (max(pressure_i + lift, 0.0) + shift)
+                            cx += pushed * px
+                            cy += pushed * py
+                            cz += pushed * pz
+                            t00, t01, t02, t11, t12, t22 = moment_added(
+                                t00, t01, t02, t11, t12, t22, f, tx, ty, tz)
     return zs, cx, cy, cz, t00, t01, t02, t11, t12, t22
 
 

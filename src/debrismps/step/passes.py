@@ -142,8 +142,7 @@ def collide_and_compress_at(neighbourhood, fixed_density, velocity, n0, limit2, 
 def collide_and_compress_surface_at(neighbourhood, fixed_density, velocity, n0, limit2,
                                     restitution, fluid_rule, density, sound_speed, d0,
                                     body_force, surface_code, surface_parameters,
-                                    surface_offsets, position_out, velocity_out,
-                                    number_density, pressure, i):
+                                    position_out, velocity_out, number_density, pressure, i):
     """``collide_and_compress_at`` with the walls by their surface (``physics.wall_surface``):
     a moving particle's number density has the virtual wall points' part instead of its wall
     neighbours', and a fluid particle collides with the walls' surfaces instead of their
@@ -153,9 +152,8 @@ def collide_and_compress_surface_at(neighbourhood, fixed_density, velocity, n0, 
     sx = sy = sz = cx = cy = cz = 0.0
     collisions = 0
     if kind[i] != WALL_NOSLIP and kind[i] != WALL_SLIP:
-        total += virtual_wall_sums(position, surface_code, surface_parameters, surface_offsets,
-                                   d0, neighbourhood[5], body_force, density, 0.0, 0.0, False,
-                                   i)[0]
+        total += virtual_wall_sums(position, surface_code, surface_parameters, d0,
+                                   neighbourhood[5], body_force, density, 0.0, 0.0, False, i)[0]
     if kind[i] == FLUID:
         if nearest2 < limit2:
             sx, sy, sz, cx, cy, cz, collisions = pair_collisions(

@@ -230,9 +230,8 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
                           "load_samples": sampled, "pressure_samples": samples[0],
                           "walls": walls, "column_errors": column_error,
                           "most_particles_past_a_box": crossed[0],
-                          "column_layer_errors": {
-                              n: (np.abs(p - exact) / exact)[judged].tolist()
-                              for n, p in columns.items()}},
+                          "column_layer_ratios": {
+                              n: (p / exact)[judged].tolist() for n, p in columns.items()}},
                       figure=png.name)
 
 
