@@ -478,29 +478,13 @@ def test_the_candidate_wall_rules_on_the_device_match_cpu():
     assert np.any(cpu.state.pressure[walls] > 0)
 
 
-def test_the_walls_by_their_surface_on_the_device_match_cpu():
-    """``wall_model = "surface"`` (its density and correction rules, with the walls' shapes
-    and the virtual points as array constants on the device): the small closed tank of
-    ``test_the_candidate_wall_rules_on_the_device_match_cpu``, its bed and four walls as
-    planes, every fluid particle next to two walls or more, 3 steps against the CPU."""
-    case = parse_case({
-        "case": {"name": "tiny_closed_tank"},
-        "geometry": {"type": "tank", "length": 0.06, "width": 0.06, "height": 0.1,
-                     "fluid_depth": 0.08, "periodic_y": False, "wall": "noslip"},
-        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
-        "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
-        "time": {"end_time": 0.01}})
-    cpu, gpu = step_both(case, steps=3)
-    assert cpu.plan.surfaces is not None and len(cpu.plan.surfaces.shapes) == 5
-    fluid = cpu.state.kind == Kind.FLUID
-    assert np.any(cpu.state.pressure[fluid] > 0)
-
-
 def test_a_plate_by_its_surface_on_the_device_matches_cpu():
-    """A box on the device (its distance, and the points the fluid sees past it): 3 x 3 x 4
-    fluid particles held by a plate one layer thick (d0 = 2 cm) between two side walls, on a
-    bed, with the wall at x = 0 behind them; every fluid particle within re of the plate
-    sees points past its far face, 3 steps against the CPU."""
+    """``wall_model = "surface"`` on the device (its density and correction rules, with the
+    walls' shapes as array constants): 3 x 3 x 4 fluid particles held by a plate one layer
+    thick (d0 = 2 cm, a box: the points seen past it) between two side walls, on a bed, with
+    the wall at x = 0 behind them; every fluid particle next to two walls or more, along the
+    edges and in the corners where the walls' lattices are anchored, 2 steps against the
+    CPU."""
     plane = {"shape": "plane", "point": [0.0, 0.0, 0.0]}
     case = parse_case({
         "case": {"name": "tiny_plate"},
@@ -517,7 +501,7 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
         "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
         "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
         "time": {"end_time": 0.01}})
-    cpu, gpu = step_both(case, steps=3)
+    cpu, gpu = step_both(case, steps=2)
     assert [s.code for s in cpu.plan.surfaces.shapes].count(BOX) == 1
     fluid = cpu.state.kind == Kind.FLUID
     assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)

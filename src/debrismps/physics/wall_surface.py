@@ -303,7 +303,7 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
     within = walls_within(code, parameters, re + 0.5 * d0, x, y, z)
     if within != 0:
         ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, within, x, y, z)
-        reach = int(math.ceil(re / d0 + 0.5))  # an anchored lattice is shifted by d0/2
+        layers = int(math.ceil(re / d0))
         tie = 1e-9 * d0
         for wall in range(code.shape[0]):
             if not (within >> wall) & 1:
@@ -312,20 +312,24 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
             ax, ay, az, bx, by, bz = _tangents(nx, ny, nz)
             shift_a = _anchored(code, parameters, within, wall, ax, ay, az, d0, x, y, z)
             shift_b = _anchored(code, parameters, within, wall, bx, by, bz, d0, x, y, z)
-            for m in range(reach + 1):
+            for m in range(layers + 1):
                 depth = -(m + 0.5) * d0
                 along = depth - s  # the layer's offset from i along the normal
                 if along <= -re:
                     break
-                for a in range(-reach, reach + 1):
-                    for b in range(-reach, reach + 1):
-                        ea = a * d0 + shift_a
+                disc = re * re - along * along  # the layer's points within re: a disc
+                for a in range(int(math.ceil((-math.sqrt(disc) - shift_a) / d0)),
+                               int(math.floor((math.sqrt(disc) - shift_a) / d0)) + 1):
+                    ea = a * d0 + shift_a
+                    row = math.sqrt(max(disc - ea * ea, 0.0))
+                    for b in range(int(math.ceil((-row - shift_b) / d0)),
+                                   int(math.floor((row - shift_b) / d0)) + 1):
                         eb = b * d0 + shift_b
                         ox = ea * ax + eb * bx + along * nx
                         oy = ea * ay + eb * by + along * ny
                         oz = ea * az + eb * bz + along * nz
                         r2 = ox * ox + oy * oy + oz * oz
-                        if r2 >= re * re:
+                        if r2 >= re * re:  # on the disc's rim
                             continue
                         inside, _, _, _ = surface_distance(code, parameters, wall, x + ox,
                                                            y + oy, z + oz)

@@ -11,8 +11,10 @@ it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
 * the pressure of the fluid particles next to each wall that is not horizontal (within d0 of
   its plane) and in the corners (next to two of them), per layer d0 thick, against
-  rho g (H - z), every layer from the water's lowest point up to 2 re below the surface (where a particle's neighbourhood is cut by
-  the surface);
+  rho g (H - z) at each of those particles (the sums of both over the layer's particles and
+  the samples: a layer's few corner particles need not sit at its centre, and a sample may
+  find none), every layer from the water's lowest point up to 2 re below the surface (where
+  a particle's neighbourhood is cut by the surface);
 * each wall's load normal to it (``analysis.wall_loads``) against the integral of
   rho g (H - z) over its wetted face, and the height of its centre of pressure against that
   integral's (the water is the polytope the planes and z = H bound: its volume, faces and
@@ -42,7 +44,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection  # noqa: E402
 from ..analysis.wall_loads import WallLoads  # noqa: E402
 from ..kinds import Kind  # noqa: E402
 from ..solver.schedules import IterationInterval  # noqa: E402
-from .common import (CaseResult, binned_mean, example_case, figure_path, run_overrides,  # noqa: E402
+from .common import (CaseResult, example_case, figure_path, run_overrides,  # noqa: E402
                      simulation_for)
 
 TOLERANCE = 0.05
@@ -177,8 +179,17 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
         columns = {planes[k][0]: near[k] for k in sides}
         columns["corners"] = np.count_nonzero(np.stack(list(near.values())), axis=0) >= 2
         for column, members in columns.items():
-            layer = binned_mean(st.pressure[fluid][members], position[members, 2], edges)
-            sums[column] = sums.get(column, 0.0) + np.nan_to_num(layer)
+            z = position[members, 2]
+            layer = np.digitize(z, edges) - 1
+            kept = (layer >= 0) & (layer < len(edges) - 1)
+            # per layer: the particles' pressures, rho g (H - z) where each particle is, and
+            # how many, summed over the samples (a layer's particles are not at its centre,
+            # and a sample may find it empty)
+            totals = np.stack([np.bincount(layer[kept], weights=values[kept],
+                                           minlength=len(edges) - 1)
+                               for values in (st.pressure[fluid][members],
+                                              rho_g * (depth - z), np.ones(len(z)))])
+            sums[column] = sums.get(column, 0.0) + totals
         samples[0] += 1
 
     sim.add_callback("accumulate", accumulate, IterationInterval(case.output.wall_force_every))
@@ -188,9 +199,11 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     centres = 0.5 * (edges[1:] + edges[:-1])
     exact = rho_g * (depth - centres)
     judged = centres < depth - 2 * case.particles.re * d0
-    columns = {column: total / max(samples[0], 1) for column, total in sums.items()}
-    column_error = {column: float(np.max(np.abs(p[judged] - exact[judged]) / exact[judged]))
-                    for column, p in columns.items()}
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratios = {column: total[0] / total[1] for column, total in sums.items()}
+        columns = {column: total[0] / total[2] for column, total in sums.items()}
+    column_error = {column: float(np.max(np.abs(ratio[judged] - 1.0)))
+                    for column, ratio in ratios.items()}
     walls = {}
     errors = list(column_error.values())
     for k, (wall, point, normal) in enumerate(planes):
@@ -231,7 +244,9 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
                           "walls": walls, "column_errors": column_error,
                           "most_particles_past_a_box": crossed[0],
                           "column_layer_ratios": {
-                              n: (p / exact)[judged].tolist() for n, p in columns.items()}},
+                              n: ratio[judged].tolist() for n, ratio in ratios.items()},
+                          "column_layer_samples": {
+                              n: total[2][judged].tolist() for n, total in sums.items()}},
                       figure=png.name)
 
 
