@@ -173,18 +173,16 @@ def _passes_through_box(p, w, x, y, z, ox, oy, oz):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def seen_distance(code, parameters, within, d, x, y, z, ox, oy, oz):
-    """The signed distance d of the point (x, y, z) + (ox, oy, oz) to the walls ``within`` as
-    particle i at (x, y, z) sees it: where the segment from i passes through a box, the lesser
-    of d and the point's distance behind the plane of that box's surface nearest to i,
+def seen_distance(parameters, w, d, x, y, z, ox, oy, oz):
+    """The signed distance d of the point (x, y, z) + (ox, oy, oz) to the box w as particle i
+    at (x, y, z) sees it: where the segment from i passes through the box, the lesser of d
+    and the point's distance behind the plane of the box's surface nearest to i,
     d_i + r . n_i (negative: the plane supports the convex box), so that a plate thinner than
     re is a wall to i as a half-space is, past its far face and within it. A plane's or a
-    bowl's fluid side is convex: nothing in it lies behind them."""
-    for w in range(code.shape[0]):
-        if (within >> w) & 1 and code[w] == BOX and _passes_through_box(
-                parameters, w, x, y, z, ox, oy, oz):
-            di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
-            d = min(d, di + ox * nx + oy * ny + oz * nz)
+    bowl's fluid side is convex: nothing in it lies behind them, and they need none of this."""
+    if _passes_through_box(parameters, w, x, y, z, ox, oy, oz):
+        di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
+        d = min(d, di + ox * nx + oy * ny + oz * nz)
     return d
 
 
@@ -271,7 +269,8 @@ def _owned_by(code, parameters, within, wall, depth, x, y, z, ox, oy, oz, tie):
     for v in range(code.shape[0]):
         if v != wall and (within >> v) & 1:
             d, _, _, _ = surface_distance(code, parameters, v, x + ox, y + oy, z + oz)
-            d = seen_distance(code, parameters, 1 << v, d, x, y, z, ox, oy, oz)
+            if code[v] == BOX:
+                d = seen_distance(parameters, v, d, x, y, z, ox, oy, oz)
             if d < depth - tie or (d <= depth + tie and v < wall):
                 return False
     return True
@@ -333,8 +332,10 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
                             continue
                         inside, _, _, _ = surface_distance(code, parameters, wall, x + ox,
                                                            y + oy, z + oz)
-                        if seen_distance(code, parameters, 1 << wall, inside, x, y, z, ox, oy,
-                                         oz) > 0.0:
+                        if code[wall] == BOX:
+                            inside = seen_distance(parameters, wall, inside, x, y, z, ox, oy,
+                                                   oz)
+                        if inside > 0.0:
                             continue
                         if not _owned_by(code, parameters, within, wall, depth, x, y, z, ox,
                                          oy, oz, tie):
