@@ -106,6 +106,23 @@ def test_box_distance_is_the_exact_distance_inside_and_out_and_its_normal_the_gr
     assert np.linalg.norm(n, axis=1) == pytest.approx(np.ones(len(points)), rel=1e-12)
 
 
+def test_a_box_faces_lie_on_its_surface_with_its_normals():
+    """``Box.faces``, which the validation cases judge a box's load by: each face's centre is
+    on the surface (distance 0, to round-off), a point d0 out along the face's normal is d0
+    away with that normal, and the thickness is the box's size across that face."""
+    box = Box((0.1, 0.2, 0.3), (0.2, 0.1, 0.04), 30.0)
+    faces = box.faces()
+    assert len(faces) == 6
+    centres = np.array([c for c, _, _ in faces])
+    normals = np.array([n for _, n, _ in faces])
+    d, _ = box.distance(centres)
+    assert np.max(np.abs(d)) < 1e-15
+    d, n = box.distance(centres + 0.01 * normals)
+    assert d == pytest.approx(np.full(6, 0.01), abs=1e-15)
+    assert np.max(np.abs(n - normals)) < 1e-12
+    assert [t for _, _, t in faces] == pytest.approx([0.2, 0.2, 0.1, 0.1, 0.04, 0.04])
+
+
 @pytest.mark.parametrize("name, thickness", [("plate_in_a_tank", 1), ("block_in_a_tank", 5)])
 def test_a_plate_is_one_layer_facing_the_water_and_a_block_its_layers(name, thickness):
     case = load_case(EXAMPLES / f"{name}.toml")

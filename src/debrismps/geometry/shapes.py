@@ -98,6 +98,15 @@ class Box(Shape):
         row[6:8] = np.cos(angle), np.sin(angle)
         return row
 
+    def faces(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """(centre, outward unit normal, the box's thickness along it) of each of its six
+        faces, from the axes its parameters hold."""
+        row = self.parameters()
+        cos, sin = row[6:8]
+        axes = np.array([[cos, sin, 0.0], [-sin, cos, 0.0], [0.0, 0.0, 1.0]])
+        return [(row[:3] + sign * half * axis, sign * axis, 2.0 * half)
+                for axis, half in zip(axes, row[3:6]) for sign in (-1.0, 1.0)]
+
 
 def shape_table(shapes) -> tuple[np.ndarray, np.ndarray]:
     """(codes, parameters) of ``shapes``, the arrays ``surface_distance`` reads."""

@@ -276,7 +276,7 @@ def _owned_by(code, parameters, within, wall, depth, x, y, z, ox, oy, oz, tie):
     return True
 
 
-@njit(inline="always", fastmath=FAST_MATH, cache=True)
+@njit(fastmath=FAST_MATH, cache=True)
 def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
                       pressure_i, shift, gradient, i):
     """The virtual wall points' sums at particle i: (sum w, then, with ``gradient``, the

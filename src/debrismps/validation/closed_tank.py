@@ -5,9 +5,8 @@ out at 30 degrees from the vertical and crosses the lattice; ``plate_in_a_tank``
 ``block_in_a_tank``: its end wall a plate one particle layer thick or a block five thick, dry
 behind. All are ``walls`` geometries whose walls are planes or boxes, each box holding the
 water back by one face, so every reference below is computed from the planes and those faces
-alone. Water at rest
-with its surface at z = H (H such that the container holds the fluid's volume N d0^3 below
-it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
+alone. Water at rest with its surface at z = H (H such that the container holds the fluid's
+volume N d0^3 below it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
 * the pressure of the fluid particles next to each wall that is not horizontal (within d0 of
   its plane) and in the corners (next to two of them), per layer d0 thick, against
@@ -56,13 +55,7 @@ def _box_face(wall, inside: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """(point, unit normal, the box's thickness along it) of the face of the box ``wall``
     that has the point ``inside`` the water in front of it (the one face that holds the water
     back)."""
-    angle = np.radians(wall.yaw)
-    axes = np.array([[np.cos(angle), np.sin(angle), 0.0], [-np.sin(angle), np.cos(angle), 0.0],
-                     [0.0, 0.0, 1.0]])
-    centre = np.asarray(wall.centre, dtype=float)
-    faces = [(centre + sign * 0.5 * size * axis, sign * axis, size)
-             for axis, size in zip(axes, wall.size) for sign in (-1.0, 1.0)]
-    facing = [face for face in faces if (inside - face[0]) @ face[1] > 0.0]
+    facing = [face for face in wall.solid().faces() if (inside - face[0]) @ face[1] > 0.0]
     if len(facing) != 1:
         raise ValueError(f"box wall {wall.name!r} does not hold the water back by one face")
     return facing[0]
@@ -81,15 +74,12 @@ def _planes(case, inside: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]
     return planes
 
 
-def _crossed(case, inside: np.ndarray, position: np.ndarray) -> int:
-    """How many of the fluid particles at ``position`` lie past the far face of a box wall
-    that holds the water back."""
-    crossed = 0
-    for w in case.geometry.walls:
-        if w.shape == "box":
-            point, normal, thickness = _box_face(w, inside)
-            crossed += int(np.count_nonzero((position - point) @ normal < -thickness))
-    return crossed
+def _crossed(far_faces, position: np.ndarray) -> int:
+    """How many of the fluid particles at ``position`` lie past a box's far face, each face
+    (point, unit normal, the box's thickness) of ``far_faces`` the one that holds the water
+    back."""
+    return sum(int(np.count_nonzero((position - point) @ normal < -thickness))
+               for point, normal, thickness in far_faces)
 
 
 def _water(planes, level: float, inside: np.ndarray) -> np.ndarray:
@@ -166,12 +156,13 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     sums = {}
     samples = [0]
     crossed = [0]
+    holding_faces = [_box_face(w, inside) for w in case.geometry.walls if w.shape == "box"]
 
     def accumulate(s) -> None:
         st = s.state
         fluid = st.kind == Kind.FLUID
         position = st.position[fluid]
-        crossed[0] = max(crossed[0], _crossed(case, inside, position))
+        crossed[0] = max(crossed[0], _crossed(holding_faces, position))
         if s.time < start:
             loads.take()  # the loads of the start-up are not judged
             return
