@@ -164,3 +164,17 @@ def variable_viscous_acceleration(position, velocity, kind, normal, period, re, 
     pair = 0.5 * (own + other) if mean == "arithmetic" else 2 * own * other / (own + other)
     nu = np.where(fluid_j, pair, own)
     return 2 * DS / (lam * n0) * np.einsum("ij,ij,ija->ia", nu, w, du)
+
+
+def hydrostatic_estimate(position, pressure, period, re, body_force, density, i, offset):
+    """The pressure at x = x_i + offset from every particle within re of it (i included),
+    each carried there with the hydrostatic term, weighted by w(|x_j - x|)."""
+    point = position[i] + offset
+    d = position - point
+    for axis in range(3):
+        if period[axis] > 0:
+            d[:, axis] -= period[axis] * np.rint(d[:, axis] / period[axis])
+    r = np.linalg.norm(d, axis=1)
+    w = np.where(r < re, re / np.maximum(r, 1e-300) - 1.0, 0.0)
+    carried = pressure - density * d @ np.asarray(body_force)
+    return float(w @ carried / w.sum())

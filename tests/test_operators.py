@@ -8,7 +8,7 @@ from debrismps.kinds import Kind
 from debrismps.validation.operator_fields import (gradient, laplacian_scalar, number_density,
                                                   tensor_divergence, velocity_gradient)
 from debrismps.operators.divergence import DIVERGENCE_FORMS
-from debrismps.operators.gradient import GRADIENT_FORMS, WALL_GRADIENTS
+from debrismps.operators.gradient import GRADIENT_FORMS, WALL_GRADIENTS, hydrostatic_estimate
 from debrismps.step.declare import neighbourhood_of
 
 # Same sums in another order: agreement to round-off of the largest term.
@@ -65,6 +65,36 @@ def test_gradient_forms(disordered, form, wall_gradient):
     # each rule changes something, so the check above can fail
     for other in set(expected) - {wall_gradient}:
         assert not close(out, expected[other]())
+
+
+def test_the_pressure_estimated_at_a_point_near_a_particle(disordered):
+    """``hydrostatic_estimate``, the wall's pressure of the walls by their surface, taken at a
+    point within the neighbour list's skin of particle i (so that i's list holds every
+    particle within re of the point): the numpy oracle's sum over all particles to
+    round-off; a hydrostatic field p0 + rho g . x (grad p = rho g) is returned exactly at the point, whatever
+    the disorder; at the particle itself it is p_i."""
+    position, domain, kernel, nl = disordered
+    rng = np.random.default_rng(3)
+    pressure = rng.uniform(0.0, 500.0, len(position))
+    body_force = np.array([2.0, 0.0, -9.5])
+    density = 1800.0
+    nh = neighbourhood(position, domain, kernel, nl)
+    skin = 0.3 * 0.01
+    hydrostatic = 2000.0 + density * position @ body_force
+    for i in rng.choice(len(position), 25, replace=False):
+        offset = rng.uniform(-1.0, 1.0, 3)
+        offset *= rng.uniform(0.1, 0.99) * skin / np.linalg.norm(offset)
+        got = hydrostatic_estimate(nh, pressure, body_force, density, i, *offset)
+        expected = oracle.hydrostatic_estimate(position, pressure, domain.period, kernel.re,
+                                               body_force, density, i, offset)
+        assert got == pytest.approx(expected, rel=RTOL)
+        exact = 2000.0 + density * (position[i] + offset) @ body_force
+        assert hydrostatic_estimate(nh, hydrostatic, body_force, density, i, *offset) == \
+            pytest.approx(exact, rel=1e-12)
+        # i weighs w(1e-9 re) ~ 1e9 there: off p_i by at most sum_j w_j |p_j - p_i| / 1e9,
+        # about 60 x 500 Pa / 1e9 = 3e-5 Pa
+        assert hydrostatic_estimate(nh, pressure, body_force, density, i, 0.0, 0.0, 0.0) == \
+            pytest.approx(pressure[i], abs=1e-4)
 
 
 def test_renormalised_gradient_is_exact_along_a_wall():

@@ -18,11 +18,13 @@ over it back and forth along the wall, and that costs downslope momentum at ever
 the gradient along the wall back, which the projection had cut (docs/walls.md).
 """
 
+import math
+
 from numba import njit
 
 from ..fastmath import FAST_MATH
 from ..kinds import WALL_NOSLIP, WALL_SLIP
-from .kernel import DIMENSIONS
+from .kernel import DIMENSIONS, weight
 from .pair import gradient_pair, lesser
 
 DIFFERENCE = 0
@@ -101,16 +103,25 @@ def gradient_sums(neighbourhood, field, form, along_wall_normals, moving_only, i
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def hydrostatic_estimate(neighbourhood, pressure, body_force, density, i):
-    """The pressure at particle i from its moving neighbours', each carried to i with the
-    hydrostatic term, sum_j w_ij (p_j + rho g . (x_i - x_j)) / sum_j w_ij (Adami, Hu & Adams
-    2012, taken at a fluid particle); p_i where it has no moving neighbour within re."""
+def hydrostatic_estimate(neighbourhood, pressure, body_force, density, i, ox, oy, oz):
+    """The pressure at the point x = x_i + o (o = (ox, oy, oz)) from particle i's and
+    its moving neighbours', each carried there with the hydrostatic term,
+    sum_j w(|x_j - x|) (p_j + rho g . (x - x_j)) / sum_j w(|x_j - x|), i among the j
+    (Adami, Hu & Adams 2012: their wall particle's pressure, here taken at a point of the
+    wall's surface); p_i where none lies within re of x, and as x nears x_i (i's weight
+    bounded at o = 0)."""
     position, kind, _, start, neighbours, re, period = neighbourhood
-    total = 0.0
-    weights = 0.0
+    w = weight(max(math.sqrt(ox * ox + oy * oy + oz * oz), 1e-9 * re), re)
+    total = w * (pressure[i] + density * (body_force[0] * ox + body_force[1] * oy
+                                          + body_force[2] * oz))
+    weights = w
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, _, w, _ = gradient_pair(position, i, j, period, re)
+        dx, dy, dz, _, _, _ = gradient_pair(position, i, j, period, re)
+        dx -= ox  # x_j - x
+        dy -= oy
+        dz -= oz
+        w = weight(math.sqrt(dx * dx + dy * dy + dz * dz), re)
         w *= 0.0 if kind[j] == WALL_NOSLIP or kind[j] == WALL_SLIP else 1.0
         total += w * (pressure[j] - density * (body_force[0] * dx + body_force[1] * dy
                                                + body_force[2] * dz))

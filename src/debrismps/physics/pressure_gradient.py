@@ -16,7 +16,7 @@ from ..fastmath import FAST_MATH
 from ..operators.gradient import (WALL_NORMAL, gradient_at, gradient_sums, hydrostatic_estimate,
                                   renormalised, renormalised_gradient_at)
 from ..operators.kernel import DIMENSIONS
-from .wall_surface import virtual_wall_sums
+from .wall_surface import nearest_surface, virtual_wall_sums
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -56,7 +56,15 @@ def correct_surface_at(neighbourhood, velocity, pressure, n0, form, density, dt,
     """Steps 6-7 for particle i with the walls by their surface (``physics.wall_surface``):
     the fluid neighbours' sum, the virtual wall points' push, the moment along the walls."""
     gx, gy, gz, shift = gradient_sums(neighbourhood, pressure, form, False, True, i)
-    wall = hydrostatic_estimate(neighbourhood, pressure, body_force, density, i)
+    position = neighbourhood[0]
+    s, nx, ny, nz = nearest_surface(surface_code, surface_parameters, position[i, 0],
+                                    position[i, 1], position[i, 2])
+    wall = 0.0  # unused beyond the walls' reach
+    if s < neighbourhood[5] + 0.5 * d0:
+        # the pressure at the nearest surface point, carried back to i along the normal
+        wall = hydrostatic_estimate(neighbourhood, pressure, body_force, density, i, -s * nx,
+                                    -s * ny, -s * nz) \
+            + s * density * (body_force[0] * nx + body_force[1] * ny + body_force[2] * nz)
     _, cx, cy, cz, t00, t01, t02, t11, t12, t22 = virtual_wall_sums(
         neighbourhood[0], surface_code, surface_parameters, d0, neighbourhood[5], body_force,
         density, wall, shift, True, i)

@@ -26,11 +26,14 @@ it as a half-space is, while past a box's convex edge nothing counts that i sees
   on the normals of the walls within reach of i, so that nothing is pushed along a wall and
   the points' sum balances the fluid's where the neighbourhood is complete. The pressure
   there is the fluid's at i continued into the wall with the hydrostatic term along that
-  span, p_k = max(p~_i + rho g . P r_k, 0), p~_i the neighbours' pressures each carried to i
-  with the hydrostatic term (``operators.gradient.hydrostatic_estimate``; Adami, Hu & Adams
-  2012, along the normals only: along a bed the body force's part down the slope is not held
-  by a pressure; floored at 0 as the equation of state is). With p_i itself, a particle
-  whose own pressure is 0 next to a wall got no push back from it (docs/walls.md). The
+  span, p_k = max(p~_i + rho g . P r_k, 0) (along the normals only: along a bed the body
+  force's part down the slope is not held by a pressure; floored at 0 as the equation of
+  state is). p~_i is the pressure at the surface point nearest to i, from i's and its fluid
+  neighbours' pressures each carried there with the hydrostatic term and weighted by their
+  distance to it (``operators.gradient.hydrostatic_estimate``: Adami, Hu & Adams 2012, their
+  wall particle's pressure, at a point of the surface), carried back to i along the normal.
+  i weighs most: as it nears the wall its own pressure rises and so does the push back, and
+  its neighbours keep a particle whose own pressure is 0 pushed back (docs/walls.md). The
   gradient along the walls, which the projection cuts by the points' share of the moment, is
   solved with
   M = I - (Ds/n0) sum_k t_k (x) t_k w_k/|r_k|^2, t_k = r_k - P r_k
@@ -145,6 +148,18 @@ def walls_within(code, parameters, reach, x, y, z):
         if d < reach:
             within |= 1 << w
     return within
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def nearest_surface(code, parameters, x, y, z):
+    """(d, n) of the wall whose surface lies nearest to (x, y, z) (of two as near, the first
+    listed)."""
+    nearest, nx, ny, nz = surface_distance(code, parameters, 0, x, y, z)
+    for w in range(1, code.shape[0]):
+        d, mx, my, mz = surface_distance(code, parameters, w, x, y, z)
+        if d < nearest:
+            nearest, nx, ny, nz = d, mx, my, mz
+    return nearest, nx, ny, nz
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -282,8 +297,8 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
     """The virtual wall points' sums at particle i: (sum w, then, with ``gradient``, the
     points' part of the gradient sum, sum f (p_k + shift) P r with f = w/|r|^2, P the
     projection on the normals of the walls within reach of i (``normals_within``) and
-    p_k = max(p_i + rho g . P r, 0) (``pressure_i`` = p_i, ``shift`` = -p_ref of the
-    gradient's form), and the six components t00, t01, t02, t11, t12, t22 of the moment
+    p_k = max(p~_i + rho g . P r, 0) (``pressure_i`` = p~_i, the wall's pressure estimated
+    at i's nearest surface point and carried to i; ``shift`` = -p_ref of the gradient's form), and the six components t00, t01, t02, t11, t12, t22 of the moment
     sum f t (x) t, t = r - P r); zeros beyond the walls' reach.
 
     Each wall within reach lays under i the wall particles' lattice along its plane at i's
