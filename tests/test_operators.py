@@ -71,8 +71,8 @@ def test_the_pressure_estimated_at_a_point_near_a_particle(disordered):
     """``hydrostatic_estimate``, the wall's pressure of the walls by their surface, taken at a
     point within the neighbour list's skin of particle i (so that i's list holds every
     particle within re of the point): the numpy oracle's sum over all particles to
-    round-off; a hydrostatic field p0 + rho g . x (grad p = rho g) is returned exactly at the point, whatever
-    the disorder; at the particle itself it is p_i."""
+    round-off; a hydrostatic field p0 + rho g . x (grad p = rho g) is returned exactly at the
+    point, whatever the disorder; at the particle itself it is p_i."""
     position, domain, kernel, nl = disordered
     rng = np.random.default_rng(3)
     pressure = rng.uniform(0.0, 500.0, len(position))

@@ -298,8 +298,9 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
     points' part of the gradient sum, sum f (p_k + shift) P r with f = w/|r|^2, P the
     projection on the normals of the walls within reach of i (``normals_within``) and
     p_k = max(p~_i + rho g . P r, 0) (``pressure_i`` = p~_i, the wall's pressure estimated
-    at i's nearest surface point and carried to i; ``shift`` = -p_ref of the gradient's form), and the six components t00, t01, t02, t11, t12, t22 of the moment
-    sum f t (x) t, t = r - P r); zeros beyond the walls' reach.
+    at i's nearest surface point and carried to i; ``shift`` = -p_ref of the gradient's
+    form), and the six components t00, t01, t02, t11, t12, t22 of the moment sum
+    f t (x) t, t = r - P r); zeros beyond the walls' reach.
 
     Each wall within reach lays under i the wall particles' lattice along its plane at i's
     nearest surface point: layers (m + 1/2) d0 behind it, the lattice's offsets along it
