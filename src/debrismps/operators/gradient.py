@@ -25,7 +25,7 @@ from numba import njit
 from ..fastmath import FAST_MATH
 from ..kinds import WALL_NOSLIP, WALL_SLIP
 from .kernel import DIMENSIONS, weight
-from .pair import gradient_pair, lesser
+from .pair import gradient_pair, lesser, pair_vector
 
 DIFFERENCE = 0
 MIN_PRESSURE = 1
@@ -117,7 +117,7 @@ def hydrostatic_estimate(neighbourhood, pressure, body_force, density, i, ox, oy
     weights = w
     for k in range(start[i], start[i + 1]):
         j = neighbours[k]
-        dx, dy, dz, _, _, _ = gradient_pair(position, i, j, period, re)
+        dx, dy, dz, _ = pair_vector(position, i, j, period)
         dx -= ox  # x_j - x
         dy -= oy
         dz -= oz
