@@ -16,6 +16,7 @@ from debrismps.io.snapshots import read_snapshot
 from debrismps.io.timeseries import read_timeseries
 from debrismps.kinds import Kind
 from debrismps.run import run_case
+from debrismps.validation.common import example_case
 
 
 def tiny_tank(**output) -> dict:
@@ -145,3 +146,24 @@ def test_surface_pressure_of_still_water_is_exact_and_the_snapshots_carry_it(tmp
     bed = on_wall & (last["wall"] == 0)
     # after 0.05 s of settling the bed bears the water's weight to the start-up's waves
     assert last["wall_pressure"][bed].mean() == pytest.approx(1000.0 * g * depth, rel=0.3)
+
+
+@pytest.mark.parametrize("wall_model", ["particles", "surface"])
+def test_surface_pressure_is_not_taken_through_a_plate(wall_model):
+    # Still water at rho g (H - z) in front of a plate one lattice layer thick, dry behind it:
+    # every wetted surface point in front of the plate (its face, the bed and the side walls)
+    # bears rho g (H - z_s) exactly, and every one behind it 0, though the fluid in front lies
+    # within re of the bed's row just behind the plate.
+    case = example_case("plate_in_a_tank", {"numerics": {"wall_model": wall_model}})
+    stepper = make_stepper(case)
+    s, g, depth, d0 = stepper.state, case.gravity.magnitude, 0.15, case.particles.d0
+    fluid = s.kind == Kind.FLUID
+    s.pressure[fluid] = 1000.0 * g * (depth - s.position[fluid, 2])
+    pressure = surface_pressure(stepper)
+    first = np.flatnonzero(s.wall_area > 0)
+    surface = s.position[first] + 0.5 * d0 * s.normal[first]
+    wet = (surface[:, 2] < depth - d0) & (surface[:, 0] <= 0.2 + 1e-9)
+    np.testing.assert_allclose(pressure[first[wet]], 1000.0 * g * (depth - surface[wet, 2]),
+                               rtol=1e-12)
+    behind = surface[:, 0] > 0.2 + 1e-9
+    assert behind.sum() > 0 and np.all(pressure[first[behind]] == 0.0)

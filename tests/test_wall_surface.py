@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from debrismps.backends.assemble import assemble, build_surfaces
+from debrismps.backends.assemble import assemble
 from debrismps.backends import make_stepper
 from debrismps.case import CaseError, parse_case
 from debrismps.geometry.shapes import Box, HalfSpace, Paraboloid, shape_table
@@ -185,7 +185,7 @@ def test_every_geometry_gives_its_walls_shapes():
     for name in ("hydrostatic_tank", "flume_water", "poiseuille", "sliding_layer"):
         case = example_case(name, {"numerics": {"wall_model": "surface"}})
         parts = assemble(case)
-        surfaces = build_surfaces(case)
+        surfaces = parts.surfaces
         s = parts.state
         d0 = case.particles.d0
         for shape, wall in zip(surfaces.shapes, surfaces.walls):

@@ -37,8 +37,9 @@ import numpy as np
 from numba import njit
 
 from ..cpu.drivers import run_pass
+from ..geometry.shapes import shape_table
 from ..physics.wall_pressure import surface_pressure_at
-from ..physics.wall_surface import collision_reach, surface_collisions
+from ..physics.wall_surface import BOX, collision_reach, surface_collisions
 from ..step.declare import ParticlePass
 from ..step.plan import COLLIDE_AND_COMPRESS, CORRECT
 
@@ -59,16 +60,24 @@ def surface_collision_changes(position, velocity, rows, code, parameters, reach,
     return change
 
 
+def wall_boxes(shapes) -> np.ndarray:
+    """The rows of ``shape_table`` of the boxes among the walls' ``shapes`` (None skipped):
+    what the fluid's pressure at a wall's surface is not taken through."""
+    return shape_table([s for s in shapes if s is not None and s.code == BOX])[1]
+
+
 def surface_pressure(stepper, rows: np.ndarray | None = None) -> np.ndarray:
     """The fluid's pressure at the wall's surface over each wall particle of the first layer
     (``rows``, by default all of them; 0 for every other particle), from the CPU stepper's
-    current pressure and neighbour list: what the loads integrate, and what the snapshots
-    show as ``wall_pressure``."""
+    current pressure and neighbour list, not through the walls' boxes: what the loads
+    integrate, and what the snapshots show as ``wall_pressure``."""
     s = stepper.state
     if rows is None:
         rows = np.flatnonzero((s.wall_area > 0.0) & stepper.neighbour_list.active)
     pressure = np.zeros(s.size)
-    run_pass(SURFACE_PRESSURE, stepper._names(None, surface_pressure=pressure), rows, _NONE)
+    run_pass(SURFACE_PRESSURE, stepper._names(None, surface_pressure=pressure,
+                                              boxes=wall_boxes(stepper.wall_shapes)),
+             rows, _NONE)
     return pressure
 
 

@@ -26,7 +26,8 @@ from ..step.timestep import TimeStepLimits
 
 def assemble(case: Case) -> Parts:
     state, domain = build(case)
-    surfaces = build_surfaces(case)
+    shapes = wall_shapes(case)
+    surfaces = build_surfaces(case, shapes)
     if surfaces is not None:
         state.take(np.flatnonzero(surfaces.clearance(state, case.particles.d0)))
     state, boundaries = build_boundaries(case, state)
@@ -43,14 +44,14 @@ def assemble(case: Case) -> Parts:
     return Parts(state, domain, KernelConstants.for_lattice(d0, case.particles.re),
                  build_rheology(case), model, limits, boundaries, skin=n.neighbour_skin,
                  forces=build_forces(case, state), wall_names=wall_names(case),
-                 surfaces=surfaces)
+                 wall_shapes=shapes, surfaces=surfaces)
 
 
-def build_surfaces(case: Case) -> WallSurfaces | None:
-    """The walls by their surfaces, where ``[numerics] wall_model = "surface"``."""
+def build_surfaces(case: Case, shapes: tuple) -> WallSurfaces | None:
+    """The walls by their surfaces (``shapes``, the case's ``wall_shapes``), where
+    ``[numerics] wall_model = "surface"``."""
     if case.numerics.wall_model != "surface":
         return None
-    shapes = wall_shapes(case)
     return WallSurfaces([s for s in shapes if s is not None],
                         [k for k, s in enumerate(shapes) if s is not None])
 

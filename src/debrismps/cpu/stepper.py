@@ -42,6 +42,7 @@ class ExplicitMPS:
         self.boundaries = list(parts.boundaries)
         self.forces = tuple(parts.forces)
         self.wall_names = tuple(parts.wall_names)
+        self.wall_shapes = tuple(parts.wall_shapes)
         self.plan = StepPlan.of(parts, self.rheology, self.boundaries,
                                 self.neighbour_list.cutoff)
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))  # last ids, positions
@@ -59,7 +60,7 @@ class ExplicitMPS:
                      self.limits, tuple(self.boundaries),
                      skin=self.neighbour_list.skin / self.kernel.d0, time=self.time,
                      forces=self.forces, wall_names=self.wall_names,
-                     surfaces=self.plan.surfaces)
+                     wall_shapes=self.wall_shapes, surfaces=self.plan.surfaces)
 
     # --- bookkeeping ------------------------------------------------------------------------
 

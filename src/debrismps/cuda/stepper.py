@@ -65,6 +65,7 @@ class CudaExplicitMPS:
         self.boundaries = list(parts.boundaries)
         self.forces = tuple(parts.forces)
         self.wall_names = tuple(parts.wall_names)
+        self.wall_shapes = tuple(parts.wall_shapes)
         self.counters = StepCounters()
         self.escaped = (np.zeros(0, dtype=np.int64), np.zeros((0, 3)))
         self.last_dt = 0.0

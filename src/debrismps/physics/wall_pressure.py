@@ -17,6 +17,17 @@ from ..fastmath import FAST_MATH
 from ..kinds import FLUID
 from ..operators.kernel import weight
 from ..operators.pair import pair_vector
+from .wall_surface import passes_through_box
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _carried(position, kind, pressure, body_force, density, period, re, i, j):
+    """(w_ij, w_ij times p_j carried to x_i with the hydrostatic term), w 0 unless j is fluid,
+    and the pair's vector x_j - x_i."""
+    dx, dy, dz, r2 = pair_vector(position, i, j, period)
+    w = weight(math.sqrt(r2), re) if kind[j] == FLUID else 0.0
+    head = -(body_force[0] * dx + body_force[1] * dy + body_force[2] * dz)  # g . (x_i - x_f)
+    return w, w * (pressure[j] + density * head), dx, dy, dz
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -27,11 +38,9 @@ def pressure_from_fluid_at(neighbourhood, pressure, body_force, density, i):
     total = 0.0
     weights = 0.0
     for k in range(start[i], start[i + 1]):
-        j = neighbours[k]
-        dx, dy, dz, r2 = pair_vector(position, i, j, period)
-        w = weight(math.sqrt(r2), re) if kind[j] == FLUID else 0.0
-        head = -(body_force[0] * dx + body_force[1] * dy + body_force[2] * dz)  # g . (x_i - x_f)
-        total += w * (pressure[j] + density * head)
+        w, wp, _, _, _ = _carried(position, kind, pressure, body_force, density, period, re, i,
+                                  neighbours[k])
+        total += wp
         weights += w
     return (total / weights if weights > 0.0 else 0.0), weights
 
@@ -47,13 +56,31 @@ def wall_pressure_from_fluid_at(neighbourhood, pressure, body_force, density, i)
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def surface_pressure_at(neighbourhood, pressure, body_force, density, d0, surface_pressure,
-                        i):
+def surface_pressure_at(neighbourhood, pressure, body_force, density, d0, boxes,
+                        surface_pressure, i):
     """The fluid's pressure at the surface of wall particle i's wall, d0/2 out along its normal
     n from the particle of the first layer: p(x_i) + rho g . n d0/2, floored at 0; 0 where no
-    fluid is within re."""
-    normal = neighbourhood[2]
-    p, weights = pressure_from_fluid_at(neighbourhood, pressure, body_force, density, i)
+    fluid is within re. A fluid neighbour counts only if the segment from that surface point
+    to it enters none of ``boxes`` (rows of ``geometry.shapes.shape_table``, the walls' boxes,
+    each less a millionth of d0 on every side, so that a box's own face sees its fluid): the
+    fluid in front of a plate does not press the bed behind it."""
+    position, kind, normal, start, neighbours, re, period = neighbourhood
+    sx = position[i, 0] + 0.5 * d0 * normal[i, 0]
+    sy = position[i, 1] + 0.5 * d0 * normal[i, 1]
+    sz = position[i, 2] + 0.5 * d0 * normal[i, 2]
+    total = 0.0
+    weights = 0.0
+    for k in range(start[i], start[i + 1]):
+        w, wp, dx, dy, dz = _carried(position, kind, pressure, body_force, density, period, re,
+                                     i, neighbours[k])
+        for b in range(boxes.shape[0]):
+            if w > 0.0 and passes_through_box(boxes, b, sx, sy, sz, position[i, 0] + dx - sx,
+                                              position[i, 1] + dy - sy,
+                                              position[i, 2] + dz - sz, 1e-6 * d0):
+                w = 0.0
+                wp = 0.0
+        total += wp
+        weights += w
     head = 0.5 * d0 * (body_force[0] * normal[i, 0] + body_force[1] * normal[i, 1]
                        + body_force[2] * normal[i, 2])
-    surface_pressure[i] = max(p + density * head, 0.0) if weights > 0.0 else 0.0
+    surface_pressure[i] = max(total / weights + density * head, 0.0) if weights > 0.0 else 0.0

@@ -174,16 +174,16 @@ def _slab(start, step, half, entry, leaving):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def _passes_through_box(p, w, x, y, z, ox, oy, oz):
+def passes_through_box(p, w, x, y, z, ox, oy, oz, inset):
     """Whether the segment from (x, y, z) to (x + ox, y + oy, z + oz) passes through the box
-    of row w (the slab test, in the box's own axes)."""
+    of row w less ``inset`` on every side (the slab test, in the box's own axes)."""
     c = p[w, 6]
     s = p[w, 7]
     sx = x - p[w, 0]
     sy = y - p[w, 1]
-    entry, leaving = _slab(c * sx + s * sy, c * ox + s * oy, p[w, 3], 0.0, 1.0)
-    entry, leaving = _slab(-s * sx + c * sy, -s * ox + c * oy, p[w, 4], entry, leaving)
-    entry, leaving = _slab(z - p[w, 2], oz, p[w, 5], entry, leaving)
+    entry, leaving = _slab(c * sx + s * sy, c * ox + s * oy, p[w, 3] - inset, 0.0, 1.0)
+    entry, leaving = _slab(-s * sx + c * sy, -s * ox + c * oy, p[w, 4] - inset, entry, leaving)
+    entry, leaving = _slab(z - p[w, 2], oz, p[w, 5] - inset, entry, leaving)
     return entry <= leaving
 
 
@@ -195,7 +195,7 @@ def seen_distance(parameters, w, d, x, y, z, ox, oy, oz):
     d_i + r . n_i (negative: the plane supports the convex box), so that a plate thinner than
     re is a wall to i as a half-space is, past its far face and within it. A plane's or a
     bowl's fluid side is convex: nothing in it lies behind them, and they need none of this."""
-    if _passes_through_box(parameters, w, x, y, z, ox, oy, oz):
+    if passes_through_box(parameters, w, x, y, z, ox, oy, oz, 0.0):
         di, nx, ny, nz = _box_distance(parameters, w, x, y, z)
         d = min(d, di + ox * nx + oy * ny + oz * nz)
     return d

@@ -54,4 +54,5 @@ class Parts:
     time: float = 0.0
     forces: tuple = ()  # plug-ins adding accelerations after the law's: the bed's friction
     wall_names: tuple = ()  # the named walls ``state.wall`` indexes (``geometry.wall_names``)
+    wall_shapes: tuple = ()  # each named wall's shape or None (``geometry.wall_shapes``)
     surfaces: object = None  # the walls by their surfaces (``boundaries.wall_surfaces``)
