@@ -10,9 +10,11 @@ slope, starts at rest. Exactly, every layer moves at u(t) = g sin(theta) t:
 Each bed runs at the case file's d0 and at d0/2, so that a friction growing with resolution
 fails. The velocity u_x is averaged over each layer one d0 thick (particles above the nominal
 surface count in the top layer). Metric: the largest |u_layer / (g sin(theta) t) - 1| over the
-judged layers, the beds, both resolutions and the times 0.1, 0.2, ... 0.5 s. Tolerance 3 %: the
-exact deficit is nil, so this is the numerical error allowed, about the scatter of a layer mean
-after the start-up pressure waves (0.5-1 % at 0.1 s).
+judged layers, the beds, both resolutions and the times 0.1, 0.125, ... 0.5 s (every 0.025 s:
+sampled every 0.1 s, a start-up transient of 6-8 % at 0.125-0.25 s on the no-slip bed fell
+between the samples, docs/validation.md). Tolerance 3 %: the exact deficit is nil, so this is
+the numerical error allowed, about the scatter of a layer mean after the start-up pressure
+waves (0.5-1 % at 0.1 s).
 
 ``sliding_layer_oblique`` is the same layer on a bed that crosses the particle lattice
 (examples/sliding_layer_oblique.toml: the lattice turned, the bed a staircase of wall
@@ -42,7 +44,8 @@ from .common import CaseResult, binned_mean, example_case, figure_path, simulati
 
 TOLERANCE = 0.03
 BED_PRESSURE_TOLERANCE = 0.05
-SAMPLE_INTERVAL = 0.1  # s
+SAMPLE_INTERVAL = 0.025  # s
+JUDGED_FROM = 0.1  # s: before it the layer means' scatter is a larger share of g sin(theta) t
 BEDS = ("slip", "noslip")
 
 
@@ -50,7 +53,7 @@ def layer_speeds(bed: str, d0: float | None, progress: bool, name: str = "slidin
                  numerics: dict | None = None, bed_load: bool = False):
     """Sample times, u_x per layer over g sin(theta) t at each, the run's outcome and, with
     ``bed_load``, the mean pressure on the bed over rho g h cos(theta) in each interval
-    between two sample times (the first interval, the start-up's, left out; else None)."""
+    between two sample times from ``JUDGED_FROM`` on (else None)."""
     overrides = {"geometry": {"bed": bed}}
     if d0:
         overrides["particles"] = {"d0": d0}
@@ -80,7 +83,7 @@ def layer_speeds(bed: str, d0: float | None, progress: bool, name: str = "slidin
         ratios.append(u / (along * s.time))
         if loads is not None:
             _, mean = loads.take()
-            if len(times) > 1:
+            if len(times) > 1 and times[-2] >= JUDGED_FROM - 1e-9:
                 bed_pressures.append(float(-mean[loads.names.index("bed"), 2]) / weight_normal)
 
     sim.add_callback("sample", sample, TimeInterval(SAMPLE_INTERVAL))
@@ -106,8 +109,9 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
             case, times, ratios, outcome, pressure = layer_speeds(bed, spacing, progress, name,
                                                                   numerics, bed_load)
             completed &= outcome.status == "completed"
-            judged = ratios[:, 1:] if bed == "noslip" else ratios
-            error = float(np.nanmax(np.abs(judged - 1.0))) if len(times) else math.inf
+            judged = ratios[times >= JUDGED_FROM - 1e-9]
+            judged = judged[:, 1:] if bed == "noslip" else judged
+            error = float(np.nanmax(np.abs(judged - 1.0))) if len(judged) else math.inf
             key = f"{bed}_d0_{spacing * 1e3:g}mm"
             runs[key] = (times, ratios)
             details[key] = {"max_error": error, "times": times.tolist(),
@@ -147,7 +151,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     fig.savefig(png, dpi=120)
     plt.close(fig)
     metric = (f"max |u_layer / (g sin θ t) - 1|, {' and '.join(beds)} bed, d0 and d0/2, "
-              f"t = 0.1-0.5 s")
+              f"t = 0.1-0.5 s every {SAMPLE_INTERVAL:g} s")
     if bed_load:
         metric += (", and the bed's mean pressure against ρ g h cos θ (5 %, scaled to 3 %)")
     return CaseResult(name, metric, worst if completed else float("nan"), TOLERANCE,
