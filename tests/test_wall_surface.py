@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from debrismps.backends.assemble import assemble
 from debrismps.backends import make_stepper
@@ -15,7 +17,8 @@ from debrismps.case import CaseError, parse_case
 from debrismps.geometry.shapes import Box, HalfSpace, Paraboloid, shape_table
 from debrismps.kinds import Kind
 from debrismps.operators.kernel import KernelConstants, lattice_offsets
-from debrismps.physics.wall_surface import surface_collisions, virtual_wall_sums
+from debrismps.physics.wall_surface import (BLEND, _share, _tangents, _tangents_at,
+                                            surface_collisions, virtual_wall_sums)
 from debrismps.validation.common import example_case
 
 D0 = 0.01
@@ -238,3 +241,45 @@ def test_the_loads_split_the_surface_collisions_among_the_walls():
                                          -1, i)[:3] for i in rows])
     assert np.count_nonzero(np.any(parts[0] != 0, axis=1) & np.any(parts[1] != 0, axis=1)) > 0
     np.testing.assert_allclose(parts[0] + parts[1], whole, rtol=0, atol=1e-15)
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=np.float64)
+    return v / np.linalg.norm(v)
+
+
+@given(normals=st.lists(st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(
+           lambda n: np.linalg.norm(n) > 0.1), min_size=2, max_size=3),
+       point=st.tuples(*[st.floats(-2.5, 2.5)] * 3))
+def test_the_walls_shares_of_a_place_behind_them_add_up_to_one(normals, point):
+    """Planes through the origin at any angles (an edge, a corner): at any place behind at
+    least one of them, the shares of the walls it lies behind sum to 1, so that the solid is
+    counted once wherever the walls' lattices overlap (``_share``)."""
+    shapes = [HalfSpace((0.0, 0.0, 0.0), tuple(_unit(n))) for n in normals]
+    code, parameters = shape_table(shapes)
+    particle = np.array([0.3, -0.2, 0.4]) * D0
+    offset = np.asarray(point) * D0 - particle
+    place = particle + offset  # as the step sums it, to the last bit
+    depths = [s.distance(place[None, :])[0][0] for s in shapes]
+    behind = [w for w, d in enumerate(depths) if d <= 0.0]
+    assume(behind)
+    within = (1 << len(shapes)) - 1
+    total = sum(_share(code, parameters, within, w, depths[w], *particle, *offset, BLEND * D0)
+                for w in behind)
+    assert total == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_wall_lattice_lies_along_a_wall_at_a_right_angle_to_it():
+    """Next to a wall perpendicular to it, a wall's lattice takes that wall's normal as its
+    first tangent whatever the two walls' angles to the lattice (so that ``_anchored`` can
+    make them meet); with none within reach, the lattice's axes (``_tangents``)."""
+    bed = _unit((0.0, 0.3, 1.0))
+    side = _unit(np.cross(bed, (1.0, 0.0, 0.0)))
+    shapes = [HalfSpace((0.0, 0.0, 0.0), tuple(bed)), HalfSpace((0.0, 0.0, 0.0), tuple(side))]
+    code, parameters = shape_table(shapes)
+    x = (0.1, 0.2, 0.3)
+    tangents = np.array(_tangents_at(code, parameters, 0b11, 0, *bed, *x)).reshape(2, 3)
+    np.testing.assert_allclose(tangents[0], side, atol=1e-12)
+    np.testing.assert_allclose(tangents[1], np.cross(bed, side), atol=1e-12)
+    alone = np.array(_tangents_at(code, parameters, 0b01, 0, *bed, *x)).reshape(2, 3)
+    np.testing.assert_allclose(alone, np.array(_tangents(*bed)).reshape(2, 3), atol=0.0)

@@ -10,9 +10,12 @@ lays under it the wall particles' lattice along its plane at i's nearest surface
 layers (m + 1/2) d0 behind that plane, the lattice's offsets along it, which slide with i
 along the wall but keep their depth, so that the points push harder as i nears the wall, as
 fixed wall particles do (``virtual_wall_sums``). Along an edge or in a corner each wall's
-lattice is anchored to the surface of the wall next to it (``_anchored``), so that the two
-meet as the wall particles' lattices do, and a point belongs to the wall it lies deepest
-behind (``_owned_by``: counted once). Under a plane the sums are a smooth function of the
+lattice is laid along the normal of a wall next to it at a right angle (``_tangents_at``) and
+anchored to that wall's surface (``_anchored``), so that the two meet as the wall particles'
+lattices do; a place behind several walls is shared among their points, each by how deep
+behind its own wall it lies (``_share``: a partition of unity, so that a point two lattices
+share counts once, and two lattices that cannot meet, at an edge of another angle, blend
+over a band a quarter of d0 wide instead of leaving gaps and overlaps). Under a plane the sums are a smooth function of the
 particle's distance alone, whatever the plane's angle; where a flat wall lies along the
 lattice they are the wall particles' sums at any distance. A point counts where it lies in
 its wall's solid, or behind it as i sees it: where the segment from i passes through a box
@@ -135,6 +138,9 @@ def surface_distances(code, parameters, points):
     return d, n
 
 
+# The width, in d0, of the band over which the lattices of two walls that do not meet share
+# the solid between them (``_share``; docs/walls.md, "Edges at any angle").
+BLEND = 0.25
 MOST_WALLS = 63  # the walls within reach of a particle are the bits of one int64
 
 
@@ -258,6 +264,21 @@ def _tangents(nx, ny, nz):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _tangents_at(code, parameters, within, wall, nx, ny, nz, x, y, z):
+    """The tangents of wall ``wall``'s lattice under particle i at (x, y, z): the first along
+    the normal of the first other wall within reach that is perpendicular to its normal n,
+    where one is, so that the two walls' lattices can meet (``_anchored``); else
+    ``_tangents``. (A lattice turned about the point under i keeps every point's distance
+    from i, so the points' sums do not change where the tangents change.)"""
+    for v in range(code.shape[0]):
+        if v != wall and (within >> v) & 1:
+            _, mx, my, mz = surface_distance(code, parameters, v, x, y, z)
+            if abs(mx * nx + my * ny + mz * nz) < 1e-9:
+                return mx, my, mz, ny * mz - nz * my, nz * mx - nx * mz, nx * my - ny * mx
+    return _tangents(nx, ny, nz)
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
 def _anchored(code, parameters, within, wall, tx, ty, tz, d0, x, y, z):
     """The shift along the unit tangent t of wall ``wall``'s lattice under i at (x, y, z)
     that puts its points (k + 1/2) d0 from the surface of another wall within reach whose
@@ -276,19 +297,23 @@ def _anchored(code, parameters, within, wall, tx, ty, tz, d0, x, y, z):
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
-def _owned_by(code, parameters, within, wall, depth, x, y, z, ox, oy, oz, tie):
-    """Whether the point (x, y, z) + (ox, oy, oz), ``depth`` (< 0) behind wall ``wall``'s
-    plane, belongs to that wall: it lies deeper behind it than behind every other wall within
-    reach as particle i at (x, y, z) sees them (``seen_distance``; to ``tie``, and as deep:
-    the wall listed first), as a wall particle belongs to its wall."""
+def _share(code, parameters, within, wall, depth, x, y, z, ox, oy, oz, blend):
+    """The share of the point (x, y, z) + (ox, oy, oz), ``depth`` (< 0) behind wall ``wall``'s
+    plane, that counts for that wall: exp(-depth/blend) over the sum of exp(-d_v/blend) over
+    the walls within reach that the point lies behind as particle i at (x, y, z) sees them
+    (``seen_distance``), d_v its depth behind each. The shares of a place that several walls'
+    lattices cover add up to 1 (a partition of unity): where two walls meet at a right angle
+    their lattices share the place's point and it counts once; where they meet at another
+    angle their lattices do not meet, and each counts the more, the deeper behind its own
+    wall the point lies, over a band about a blend wide between them."""
+    total = 1.0
     for v in range(code.shape[0]):
         if v != wall and (within >> v) & 1:
             d, _, _, _ = surface_distance(code, parameters, v, x + ox, y + oy, z + oz)
             if code[v] == BOX:
                 d = seen_distance(parameters, v, d, x, y, z, ox, oy, oz)
-            if d < depth - tie or (d <= depth + tie and v < wall):
-                return False
-    return True
+            total += math.exp((depth - d) / blend) if d <= 0.0 else 0.0
+    return 1.0 / total
 
 
 @njit(fastmath=FAST_MATH, cache=True)
@@ -304,11 +329,11 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
 
     Each wall within reach lays under i the wall particles' lattice along its plane at i's
     nearest surface point: layers (m + 1/2) d0 behind it, the lattice's offsets along it
-    (anchored to the next wall of an edge or a corner, ``_anchored``), so that the points
-    keep the wall particles' geometry along the normal (their push grows as i nears the
-    wall). A point counts where it belongs to that wall (``_owned_by``) and lies in its solid
-    or behind it as i sees it (``seen_distance``: past a thin plate, not past a convex
-    edge)."""
+    (laid along and anchored to the next wall of an edge or a corner at a right angle,
+    ``_tangents_at``, ``_anchored``), so that the points keep the wall particles' geometry
+    along the normal (their push grows as i nears the wall). A point counts where it lies in
+    its wall's solid or behind it as i sees it (``seen_distance``: past a thin plate, not past
+    a convex edge), by its share of the place among the walls it lies behind (``_share``)."""
     x = position[i, 0]
     y = position[i, 1]
     z = position[i, 2]
@@ -319,12 +344,12 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
     if within != 0:
         ux, uy, uz, vx, vy, vz, wx, wy, wz = normals_within(code, parameters, within, x, y, z)
         layers = int(math.ceil(re / d0))
-        tie = 1e-9 * d0
         for wall in range(code.shape[0]):
             if not (within >> wall) & 1:
                 continue
             s, nx, ny, nz = surface_distance(code, parameters, wall, x, y, z)
-            ax, ay, az, bx, by, bz = _tangents(nx, ny, nz)
+            ax, ay, az, bx, by, bz = _tangents_at(code, parameters, within, wall, nx, ny, nz,
+                                                  x, y, z)
             shift_a = _anchored(code, parameters, within, wall, ax, ay, az, d0, x, y, z)
             shift_b = _anchored(code, parameters, within, wall, bx, by, bz, d0, x, y, z)
             for m in range(layers + 1):
@@ -353,10 +378,9 @@ def virtual_wall_sums(position, code, parameters, d0, re, body_force, density,
                                                    oz)
                         if inside > 0.0:
                             continue
-                        if not _owned_by(code, parameters, within, wall, depth, x, y, z, ox,
-                                         oy, oz, tie):
-                            continue
-                        w = weight(math.sqrt(r2), re)
+                        w = weight(math.sqrt(r2), re) * _share(
+                            code, parameters, within, wall, depth, x, y, z, ox, oy, oz,
+                            BLEND * d0)
                         zs += w
                         if gradient:
                             f = w / r2
