@@ -42,3 +42,14 @@ def test_a_bed_law_is_benched_on_free_slip_walls(capsys):
         main(["bench", "--bed", "sticky"])
     assert stop.value.code == 2
     assert "invalid choice: 'sticky'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("case", ["dam_break", "flume_tsubaki"])
+def test_either_case_is_benched_with_the_walls_by_their_surface(case, capsys):
+    from debrismps.bench import bench_case
+    assert bench_case(case, d0=0.02, wall_model="surface").numerics.wall_model == "surface"
+    assert bench_case(case, d0=0.02).numerics.wall_model == "particles"
+    assert main(["bench", "--case", case, "--d0", "0.02", "--steps", "1", "--warmup", "0",
+                 "--wall-model", "surface", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["wall_model"] == "surface" and result["particle_steps_per_s"] > 0

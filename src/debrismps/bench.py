@@ -10,6 +10,9 @@ Two cases:
   a 5 cm layer of Tsubaki fluid over its whole length at the inflow velocity, plus the inflow.
   Most of its wall particles (side walls above the flow) are held but out of reach of the flow.
 
+Either case runs with the walls by their particles (the default) or by their surface
+(``--wall-model surface``, ``[numerics] wall_model``).
+
 d0 is chosen to give about the requested particle count (fluid plus walls) unless given.
 After warm-up steps (numba compilation, and enough flow that the neighbour list is rebuilt as
 in a real run) a fixed number of steps is timed. Particle-steps/s counts every particle held.
@@ -49,23 +52,26 @@ BED_LAWS = {"voellmy": {"law": "voellmy", "mu": 0.2, "xi": 500.0},
 FLUME_DEPTH = 0.05  # m: the paper's inflow depth, 0.0035 m^3/s at 1 m/s in 7 cm
 
 
-def dam_break_raw(d0: float, rheology: str = "newtonian", bed: str | None = None) -> dict:
+def dam_break_raw(d0: float, rheology: str = "newtonian", bed: str | None = None,
+                  wall_model: str = "particles") -> dict:
     raw = {"case": {"name": "bench_dam_break"}, "rheology": {"law": rheology},
            "geometry": {"type": "dam_break", "length": 4 * COLUMN, "width": COLUMN,
                         "height": 2.5 * COLUMN, "column_length": COLUMN,
                         "column_height": 2 * COLUMN},
-           "particles": {"d0": d0}, "time": {"end_time": 1.0}}
+           "particles": {"d0": d0}, "time": {"end_time": 1.0},
+           "numerics": {"wall_model": wall_model}}
     if bed is not None:
         raw["geometry"]["wall"] = "slip"
         raw["bed"] = BED_LAWS[bed]
     return raw
 
 
-def flume_case(d0: float):
+def flume_case(d0: float, wall_model: str = "particles"):
     path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
     with resources.as_file(path) as file:
         return load_case(file, {"particles.d0": d0, "geometry.initial_depth": FLUME_DEPTH,
-                                "case.name": "bench_flume_tsubaki"})
+                                "case.name": "bench_flume_tsubaki",
+                                "numerics.wall_model": wall_model})
 
 
 def _d0_for(particles: int, make) -> float:
@@ -81,14 +87,17 @@ def _d0_for(particles: int, make) -> float:
 
 
 def bench_case(name: str, particles: int = 100_000, d0: float | None = None,
-               rheology: str = "newtonian", bed: str | None = None):
+               rheology: str = "newtonian", bed: str | None = None,
+               wall_model: str = "particles"):
     if name == "dam_break":
         def make(spacing):
-            return parse_case(dam_break_raw(spacing, rheology, bed))
+            return parse_case(dam_break_raw(spacing, rheology, bed, wall_model))
     elif name == "flume_tsubaki":
         if bed is not None:
             raise ValueError("a bed law is benched on the dam break (--case dam_break)")
-        make = flume_case
+
+        def make(spacing):
+            return flume_case(spacing, wall_model)
     else:
         raise ValueError(f"unknown bench case {name!r}; choose from {', '.join(CASES)}")
     return make(d0 if d0 is not None else _d0_for(particles, make))
@@ -120,12 +129,12 @@ def timed_steps(stepper, steps: int) -> tuple[int, float, int]:
 def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = None,
               as_json: bool = False, warmup: int = 100, rheology: str = "newtonian",
               case: str = "dam_break", d0: float | None = None, backend: str = "cpu",
-              bed: str | None = None) -> dict:
+              bed: str | None = None, wall_model: str = "particles") -> dict:
     """Step a bench case on ``backend``; prints and returns the throughput, the time of each
     phase and the memory (the host process's)."""
     if threads is not None:
         numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
-    chosen = bench_case(case, particles, d0, rheology, bed)
+    chosen = bench_case(case, particles, d0, rheology, bed, wall_model)
     baseline_mib = _peak_memory_mib()  # interpreter, numpy, numba: before any particle
     compile_started = time.perf_counter()
     stepper = BACKENDS[backend](assemble(chosen))
@@ -144,6 +153,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
         "case": case,
         "rheology": law,
         "bed": bed,
+        "wall_model": wall_model,
         "particles": n,
         "fluid_particles": int(state.count(Kind.FLUID)),
         "listed_particles": int(stepper.listed.size),
@@ -170,6 +180,7 @@ def run_bench(particles: int = 100_000, steps: int = 50, threads: int | None = N
         print(json.dumps(result, indent=2))
     else:
         laws = law if bed is None else f"{law}, {bed} bed on free-slip walls"
+        laws += ", walls by their surface" if wall_model == "surface" else ""
         print(f"{case} ({laws}) on {result['device']}, {n} particles "
               f"({result['fluid_particles']} fluid, {result['listed_particles']} with a "
               f"neighbour list; d0 = {chosen.particles.d0:.4g} m), {steps} steps")

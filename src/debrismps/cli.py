@@ -135,6 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--bed", choices=_bed_law_names(),
                        help="a bed law on the dam break, its walls then free-slip (parameters "
                             "in debrismps.bench.BED_LAWS; default none)")
+    bench.add_argument("--wall-model", choices=["particles", "surface"], default="particles",
+                       help="the walls by their particles (default) or by their surface "
+                            "([numerics] wall_model)")
     bench.add_argument("--backend", choices=["cpu", "cuda"], default="cpu",
                        help="cpu (numba threads) or cuda (an NVIDIA GPU; dam break only)")
     bench.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -235,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise CaseError(f"--warmup {args.warmup}: must be 0 or more")
             run_bench(particles=args.particles, steps=args.steps, threads=args.threads,
                       as_json=args.json, rheology=args.rheology, case=args.case, d0=args.d0,
-                      warmup=args.warmup, backend=args.backend, bed=args.bed)
+                      warmup=args.warmup, backend=args.backend, bed=args.bed,
+                      wall_model=args.wall_model)
             return 0
     except CaseError as error:
         print(f"debrismps: error: {error}", file=sys.stderr)
