@@ -22,22 +22,26 @@ def test_case_within_tolerance(module, tmp_path):
     assert (tmp_path / result.figure).stat().st_size > 1000
 
 
-NOSLIP_START_UP = pytest.mark.xfail(strict=True, reason=(
+def test_sliding_layer_on_the_free_slip_bed(tmp_path):
+    result = sliding_layer.run(tmp_path, progress=False, beds=("slip",))
+    assert result.details["status"] == "completed"
+    assert {k for k in result.details if k.startswith("slip")} == {"slip_d0_5mm",
+                                                                   "slip_d0_2.5mm"}
+    assert result.passed, result.as_dict()
+    assert (tmp_path / result.figure).stat().st_size > 1000
+
+
+@pytest.mark.xfail(strict=True, reason=(
     "docs/validation.md, 'The no-slip start-up': seeded by the bed's viscous drag, the shift "
     "between the lattice's first two layers doubles every 25 ms until the lattice breaks up; "
     "5.8 % at 5 mm, 8.0 % at 2.5 mm"))
-
-
-@pytest.mark.parametrize("bed", [b if b != "noslip" else pytest.param(b, marks=NOSLIP_START_UP)
-                                 for b in sliding_layer.BEDS])
-def test_sliding_layer_on_each_bed(bed, tmp_path):
-    # The validation case is both beds; one test per bed, so that they run side by side.
-    result = sliding_layer.run(tmp_path, progress=False, beds=(bed,))
+def test_sliding_layer_on_the_no_slip_bed(tmp_path):
+    # Known to fail at d0 already; run there alone (the d0/2 run would add 90 s to know it
+    # fails there too). Whoever mends it runs the whole case: `debrismps validate --only
+    # sliding_layer`.
+    result = sliding_layer.run(tmp_path, progress=False, beds=("noslip",), refined=False)
     assert result.details["status"] == "completed"
-    assert {k for k in result.details if k.startswith(bed)} == {f"{bed}_d0_5mm",
-                                                                f"{bed}_d0_2.5mm"}
     assert result.passed, result.as_dict()
-    assert (tmp_path / result.figure).stat().st_size > 1000
 
 
 def test_closed_tank_with_the_candidate_wall_rules(tmp_path):
