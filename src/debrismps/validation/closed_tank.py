@@ -3,8 +3,10 @@
 ``closed_tank``: a box closed on all four sides; ``closed_tank_inclined``: its end wall leans
 out at 30 degrees from the vertical and crosses the lattice; ``plate_in_a_tank`` and
 ``block_in_a_tank``: its end wall a plate one particle layer thick or a block five thick, dry
-behind. All are ``walls`` geometries whose walls are planes or boxes, each box holding the
-water back by one face, so every reference below is computed from the planes and those faces
+behind; ``v_channel_at_rest``: a V-shaped channel whose two banks cross the lattice at 45
+degrees and meet at a right angle, closed at both ends. All are ``walls`` geometries whose
+walls are planes or boxes, each box holding the water back by one face, so every reference
+below is computed from the planes and those faces
 alone. Water at rest with its surface at z = H (H such that the container holds the fluid's
 volume N d0^3 below it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
@@ -245,6 +247,13 @@ def run_inclined(out: Path, progress: bool = True, d0: float | None = None,
                  end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
     """``closed_tank_inclined``: the end wall at x = 0.2 m leaning out at 30 degrees."""
     return run(out, progress, d0, end_time, numerics, name="closed_tank_inclined")
+
+
+def run_v_channel(out: Path, progress: bool = True, d0: float | None = None,
+                  end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
+    """``v_channel_at_rest``: a V of two 45-degree banks, across the lattice, closed at both
+    ends."""
+    return run(out, progress, d0, end_time, numerics, name="v_channel_at_rest")
 
 
 def run_plate(out: Path, progress: bool = True, d0: float | None = None,

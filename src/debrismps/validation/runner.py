@@ -18,6 +18,7 @@ CASES = {
     "closed_tank_inclined": closed_tank.run_inclined,
     "plate_in_a_tank": closed_tank.run_plate,
     "block_in_a_tank": closed_tank.run_block,
+    "v_channel_at_rest": closed_tank.run_v_channel,
     "lake_in_a_bowl": lake_at_rest.run,
     "poiseuille": poiseuille.run,
     "dam_break": dam_break.run,
