@@ -18,7 +18,7 @@ from debrismps.cli import main
 from debrismps.geometry import build, build_tank, wall_names
 from debrismps.geometry.shapes import Box, HalfSpace, Paraboloid
 from debrismps.geometry.tank import TANK_WALLS
-from debrismps.geometry.walls import build_walls
+from debrismps.geometry.walls import build_walls, first_layer_areas
 from debrismps.geometry.walls import estimate_particles as walls_estimate
 from debrismps.kinds import Kind
 
@@ -313,3 +313,39 @@ def test_a_wall_without_direction_or_a_name_twice_is_refused():
     raw["measurements"] = {"gauges": [0.1]}
     with pytest.raises(CaseError, match="gauges"):
         parse_case(raw)
+
+
+def test_the_first_layer_of_a_plane_at_a_rational_angle_stands_for_its_area():
+    # A plane at 45 degrees holds the lattice's points on levels 0.7071 d0 apart; the first
+    # layer's slab holds two, so each point stands for d0^2 / (2 x 0.7071). On unequal levels
+    # (a generic angle) or on one (along the lattice) a point stands for d0^2.
+    d0 = 0.01
+    s = 1.0 / math.sqrt(2.0)
+    normal = np.tile([0.0, s, s], (4, 1))
+    for depths, expected in (([0.0, -s, 0.0, -s], d0 * d0 / (2 * s)),
+                             ([-0.5, -0.5, -0.5, -0.5], d0 * d0),
+                             ([0.0, -0.3, -0.7, -0.3], d0 * d0)):
+        area = first_layer_areas(np.full(4, d0 * d0), np.array(depths) * d0, normal,
+                                 np.zeros(4, dtype=np.int64), d0)
+        np.testing.assert_allclose(area, expected, rtol=1e-12)
+
+
+def test_the_end_walls_of_a_v_channel_stand_for_their_wetted_triangle():
+    # The end walls' first layers whose feet lie on the wetted triangle (below H = 0.1 m,
+    # between the 45-degree banks): their feet on a bank's surface stand for half a cell, so
+    # the areas add up to the triangle's, H^2 = 0.01 m^2, exactly, and their pressure's
+    # integral int (H - z) dA to the midpoint rule of int 2 z (H - z) dz over rows d0 apart,
+    # H^3 / 3 + H d0^2 / 6 (each row at z holds 2 z / d0 cells, the two on the banks halved).
+    case = load_case(EXAMPLES / "v_channel_at_rest.toml")
+    state = build(case)[0]
+    depth = 0.1
+    for w, wall in enumerate(case.geometry.walls[:2]):
+        mine = (state.wall == w) & (state.wall_area > 0.0)
+        d = wall.solid().distance(state.position[mine])[0]
+        z = (state.position[mine] - d[:, None] * state.normal[mine])[:, 2]
+        area = state.wall_area[mine]
+        wetted = area[z < depth - 1e-9].sum() + 0.5 * area[np.abs(z - depth) <= 1e-9].sum()
+        assert wetted == pytest.approx(depth**2, rel=1e-12)
+        moment = (area * np.clip(depth - z, 0.0, None)).sum()
+        assert moment == pytest.approx(depth**3 / 3 + depth * case.particles.d0**2 / 6,
+                                       rel=1e-12)

@@ -8,10 +8,17 @@ distance to the nearest wall (the least of the walls' distances):
   point as deep behind two walls, to within 1e-9 d0, belongs to the one listed first);
 * a fluid particle is a lattice point in the fluid's box (and within its vertical cylinder, if
   it has one) with d > 0, so no fluid particle comes nearer than d0 to a wall particle;
-* a wall particle of the first layer, -d0 < d <= 0, behind one wall only, stands for d0^2 of
-  that wall's surface (``ParticleState.wall_area``): a slab d0 thick behind a plane holds one
-  lattice point per d0^2 of it on average, whatever its angle to the lattice; a point behind
-  two walls (in the corner where they meet) stands for none, as on the tank.
+* a wall particle of the first layer, -d0 < d <= 0, stands for d0^2 of that wall's surface
+  (``ParticleState.wall_area``): a slab d0 thick behind a plane holds one lattice point per
+  d0^2 of it on average, whatever its angle to the lattice; a point whose foot on its wall's
+  surface lies behind another wall (in a corner where they meet) stands for none, as on the
+  tank, and one whose foot lies on another wall's surface for half (``_on_its_face``). But a plane at a rational angle to the lattice (45 degrees: normal
+  (0, 1, 1)/sqrt(2)) holds its points on levels a spacing s apart, and the slab holds m of
+  them, m s/d0 points per d0^2 (1.41 at 45 degrees): the first layer's points of each wall
+  and normal whose distances lie on equally spaced levels stand for d0^3 / (m s) each
+  (``first_layer_areas``);
+* a point on a wall's surface, to within ``TIE`` d0, is behind it (a plane at 45 degrees
+  passes through lattice points, and the sign of their float distance is noise).
 A plane that crosses the lattice leaves a staircase of wall particles under it; its normals
 are the plane's.
 """
@@ -46,7 +53,7 @@ def _slabs(shapes: Sequence, lower, upper, periodic, spacing) -> Iterator[tuple]
     """For slabs of lattice points across x, the lattice (i + 1/2) h with h = ``spacing`` (d0,
     or coarser axes for an estimate): (points, the signed distance d to the walls (the least of
     the walls' distances: the one a point lies deepest behind, or the nearest in front), which
-    wall, its normal there, how many walls the point lies behind)."""
+    wall, its normal there)."""
     h = np.broadcast_to(np.asarray(spacing, dtype=np.float64), (3,))
     ranges = [_index_range(lo, hi, hk, p) for lo, hi, hk, p in zip(lower, upper, h, periodic)]
     across = max(1, len(ranges[1]) * len(ranges[2]))
@@ -61,15 +68,15 @@ def _slabs(shapes: Sequence, lower, upper, periodic, spacing) -> Iterator[tuple]
         nearest = np.argmax(distances <= least + TIE * h.min(), axis=0)  # the first of a tie
         columns = np.arange(len(points))
         normals = np.stack([n for _, n in found])[nearest, columns]
-        behind = np.count_nonzero(distances <= 0.0, axis=0)
-        yield points, least, nearest, normals, behind
+        yield points, least, nearest, normals
 
 
 def _selected(distance: np.ndarray, points: np.ndarray, d0: float, fluid_lower,
               fluid_upper, cylinder=None,
               thickness: float = WALL_LAYERS) -> tuple[np.ndarray, np.ndarray]:
-    wall = (distance <= 0.0) & (distance > -thickness * d0)
-    fluid = (distance > 0.0) & np.all((points >= fluid_lower) & (points < fluid_upper), axis=1)
+    wall = (distance <= TIE * d0) & (distance > -thickness * d0)
+    fluid = (distance > TIE * d0) & np.all((points >= fluid_lower) & (points < fluid_upper),
+                                           axis=1)
     if cylinder is not None:
         (x, y), radius = cylinder.axis, cylinder.radius
         fluid &= (points[:, 0] - x) ** 2 + (points[:, 1] - y) ** 2 < radius * radius
@@ -108,6 +115,46 @@ def estimate_particles(shapes: Sequence, lower, upper, periodic, fluid_lower, fl
     return float(fluid + walls)
 
 
+def _on_its_face(shapes: Sequence, points: np.ndarray, depth: np.ndarray, nearest: np.ndarray,
+                 normals: np.ndarray, d0: float) -> np.ndarray:
+    """How much of each point's foot on its wall's surface, x - d n (d its depth, n its wall's
+    normal there), lies on the fluid's side of every other wall: 1 in front of them all, 0
+    behind one, 1/2 for each whose surface it lies on (to ``TIE`` d0). In a corner of walls
+    at a right angle a point behind both has its foot behind the other wall; where a wall
+    meets another at any other angle its face's edge runs between the lattice's points or
+    through them, and the points stand for the face as a midpoint rule that halves those on
+    its edge."""
+    foot = points - depth[:, None] * normals
+    share = np.ones(len(points))
+    for k, shape in enumerate(shapes):
+        d = shape.distance(foot)[0]
+        other = nearest != k
+        share[other & (d < -TIE * d0)] = 0.0
+        share[other & (np.abs(d) <= TIE * d0)] *= 0.5
+    return share
+
+
+def first_layer_areas(area: np.ndarray, depth: np.ndarray, normal: np.ndarray,
+                      wall: np.ndarray, d0: float) -> np.ndarray:
+    """The first layer's ``area`` (d0^2 where a point stands for its wall's surface, else 0),
+    each group of one wall and one normal whose depths lie on m >= 2 levels equally spaced by
+    s (to 1e-6 d0: a plane at a rational angle to the lattice) standing for d0^3 / (m s)
+    per point instead; a group on one level, or on levels unequally spaced (a plane at a
+    generic angle, a curved wall), keeps d0^2."""
+    area = area.copy()
+    first = np.flatnonzero(area > 0.0)
+    keys = np.column_stack([wall[first], np.round(normal[first], 9)])
+    _, group = np.unique(keys, axis=0, return_inverse=True)
+    for g in range(group.max() + 1 if first.size else 0):
+        members = first[group.ravel() == g]
+        levels = np.unique(np.round(depth[members] / d0, 6))
+        gaps = np.diff(levels)
+        if levels.size >= 2 and np.ptp(gaps) < 2e-6:
+            spacing = np.ptp(depth[members]) / (levels.size - 1)  # in m, not rounded
+            area[members] = d0**3 / (levels.size * spacing)
+    return area
+
+
 def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lower, fluid_upper,
                 periodic: tuple[bool, bool, bool], d0: float,
                 cylinder=None) -> tuple[ParticleState, Domain]:
@@ -117,15 +164,19 @@ def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lowe
     [lower, upper)."""
     wall_kind = np.array([WALL_KINDS[k] for k in kinds])
     fluid_parts, wall_parts = [], []
-    for points, distance, nearest, normals, behind in _slabs(shapes, lower, upper, periodic,
-                                                              d0):
+    for points, distance, nearest, normals in _slabs(shapes, lower, upper, periodic, d0):
         wall, fluid = _selected(distance, points, d0, fluid_lower, fluid_upper, cylinder)
         fluid_parts.append(points[fluid])
-        first = wall & (distance > -d0) & (behind == 1)
-        wall_parts.append((points[wall], normals[wall], nearest[wall],
-                           np.where(first, d0 * d0, 0.0)[wall]))
+        first = wall & (distance > -d0)
+        area = np.where(first, d0 * d0, 0.0)
+        area[first] *= _on_its_face(shapes, points[first], distance[first], nearest[first],
+                                    normals[first], d0)
+        wall_parts.append((points[wall], normals[wall], nearest[wall], area[wall],
+                           distance[wall]))
     fluid = np.concatenate(fluid_parts)
-    position, normal, index, area = (np.concatenate(column) for column in zip(*wall_parts))
+    position, normal, index, area, depth = (np.concatenate(column)
+                                            for column in zip(*wall_parts))
+    area = first_layer_areas(area, depth, normal, index, d0)
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
         ParticleState.from_arrays(position, wall_kind[index], normal=normal, wall=index,

@@ -15,7 +15,9 @@ volume N d0^3 below it). After the start-up (from ``AVERAGE_FROM``), averaged ov
   rho g (H - z) at each of those particles (the sums of both over the layer's particles and
   the samples: a layer's few corner particles need not sit at its centre, and a sample may
   find none), every layer from the water's lowest point up to 2 re below the surface (where
-  a particle's neighbourhood is cut by the surface);
+  a particle's neighbourhood is cut by the surface) that a particle of the column reached in
+  a sample (next to a V's apex the lowest layer holds none: the fluid stands d0/2 off both
+  banks);
 * each wall's load normal to it (``analysis.wall_loads``) against the integral of
   rho g (H - z) over its wetted face, and the height of its centre of pressure against that
   integral's (the water is the polytope the planes and z = H bound: its volume, faces and
@@ -195,8 +197,12 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     with np.errstate(invalid="ignore", divide="ignore"):
         ratios = {column: total[0] / total[1] for column, total in sums.items()}
         columns = {column: total[0] / total[2] for column, total in sums.items()}
-    column_error = {column: float(np.max(np.abs(ratio[judged] - 1.0)))
-                    for column, ratio in ratios.items()}
+    # a layer no particle of a column reached in any sample holds none of it to judge (next to
+    # a V's apex the fluid stands d0/2 off both banks, above its lowest layer); a column with
+    # no layer held fails (NaN)
+    held = {column: judged & (total[2] > 0) for column, total in sums.items()}
+    column_error = {column: float(np.max(np.abs(ratio[held[column]] - 1.0)))
+                    if held[column].any() else float("nan") for column, ratio in ratios.items()}
     walls = {}
     errors = list(column_error.values())
     for k, (wall, point, normal) in enumerate(planes):
