@@ -326,8 +326,11 @@ def test_the_first_layer_of_a_plane_at_a_rational_angle_stands_for_its_area():
                              ([-0.5, -0.5, -0.5, -0.5], d0 * d0),
                              ([0.0, -0.3, -0.7, -0.3], d0 * d0)):
         area = first_layer_areas(np.full(4, d0 * d0), np.array(depths) * d0, normal,
-                                 np.zeros(4, dtype=np.int64), d0)
+                                 np.zeros(4, dtype=np.int64), d0, np.array([True]))
         np.testing.assert_allclose(area, expected, rtol=1e-12)
+        curved = first_layer_areas(np.full(4, d0 * d0), np.array(depths) * d0, normal,
+                                   np.zeros(4, dtype=np.int64), d0, np.array([False]))
+        np.testing.assert_allclose(curved, d0 * d0, rtol=0.0)
 
 
 def test_the_end_walls_of_a_v_channel_stand_for_their_wetted_triangle():

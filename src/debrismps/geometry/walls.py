@@ -33,6 +33,7 @@ import numpy as np
 from ..domain import Domain
 from ..kinds import Kind
 from ..state import ParticleState
+from ..physics.wall_surface import BOX, PLANE
 from .tank import TIE, WALL_LAYERS
 
 WALL_KINDS = {"slip": Kind.WALL_SLIP, "noslip": Kind.WALL_NOSLIP}
@@ -135,14 +136,15 @@ def _on_its_face(shapes: Sequence, points: np.ndarray, depth: np.ndarray, neares
 
 
 def first_layer_areas(area: np.ndarray, depth: np.ndarray, normal: np.ndarray,
-                      wall: np.ndarray, d0: float) -> np.ndarray:
+                      wall: np.ndarray, d0: float, flat: np.ndarray) -> np.ndarray:
     """The first layer's ``area`` (d0^2 where a point stands for its wall's surface, else 0),
-    each group of one wall and one normal whose depths lie on m >= 2 levels equally spaced by
-    s (to 1e-6 d0: a plane at a rational angle to the lattice) standing for d0^3 / (m s)
-    per point instead; a group on one level, or on levels unequally spaced (a plane at a
-    generic angle, a curved wall), keeps d0^2."""
+    each group of one ``flat`` wall (a plane or a box, by wall index) and one normal whose
+    depths lie on m >= 2 levels equally spaced by s (to 1e-6 d0: a face at a rational angle
+    to the lattice) standing for d0^3 / (m s) per point instead; a group on one level, or on
+    levels unequally spaced (a face at a generic angle), and a curved wall's points (a bowl's
+    column of points under one normal is no face) keep d0^2."""
     area = area.copy()
-    first = np.flatnonzero(area > 0.0)
+    first = np.flatnonzero((area > 0.0) & flat[wall])
     keys = np.column_stack([wall[first], np.round(normal[first], 9)])
     _, group = np.unique(keys, axis=0, return_inverse=True)
     for g in range(group.max() + 1 if first.size else 0):
@@ -176,7 +178,8 @@ def build_walls(shapes: Sequence, kinds: Sequence[str], lower, upper, fluid_lowe
     fluid = np.concatenate(fluid_parts)
     position, normal, index, area, depth = (np.concatenate(column)
                                             for column in zip(*wall_parts))
-    area = first_layer_areas(area, depth, normal, index, d0)
+    flat = np.array([shape.code in (PLANE, BOX) for shape in shapes])
+    area = first_layer_areas(area, depth, normal, index, d0, flat)
     state = ParticleState.concatenate([
         ParticleState.from_arrays(fluid, np.full(len(fluid), Kind.FLUID)),
         ParticleState.from_arrays(position, wall_kind[index], normal=normal, wall=index,
