@@ -283,3 +283,28 @@ def test_a_wall_lattice_lies_along_a_wall_at_a_right_angle_to_it():
     np.testing.assert_allclose(tangents[1], np.cross(bed, side), atol=1e-12)
     alone = np.array(_tangents_at(code, parameters, 0b01, 0, *bed, *x)).reshape(2, 3)
     np.testing.assert_allclose(alone, np.array(_tangents(*bed)).reshape(2, 3), atol=0.0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "docs/walls.md, 'Still water next to a plane across the lattice': within 2.5 d0 of the "
+    "30-degree face the fluid's cut lattice and the points do not make a full neighbourhood; "
+    "the residual is up to 8.6 m/s^2 towards the face"))
+def test_still_water_next_to_a_plane_across_the_lattice_is_held():
+    """As in the closed tank: p = rho g (H - z) on the fluid as placed next to the inclined
+    wall (30 degrees across the lattice, the fluid within d0/2 of it not placed), every fluid
+    particle more than 2.4 d0 below the surface is held against gravity to 1e-3 g (the
+    lattice's neighbourhood is not complete here, so not to round-off)."""
+    case, stepper = closed_tank_stepper("closed_tank_inclined")
+    s = stepper.state
+    fluid = s.kind == Kind.FLUID
+    d0 = case.particles.d0
+    top = s.position[fluid, 2].max() + 0.5 * d0
+    s.pressure[:] = 0.0
+    s.pressure[fluid] = stepper.model.density * 9.81 * (top - s.position[fluid, 2])
+    s.velocity[:] = 0.0
+    stepper._dt = dt = 1e-6
+    (correct, owner), = [(p, o) for _, p, o in stepper.plan.passes if p.name == "correct"]
+    stepper._run(correct, owner)
+    residual = stepper.state.velocity[fluid] / dt + np.asarray(stepper.model.body_force)
+    below = s.position[fluid, 2] < top - 2.4 * d0
+    assert np.abs(residual[below]).max() <= 1e-3 * 9.81
