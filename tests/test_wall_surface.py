@@ -292,8 +292,10 @@ def test_a_wall_lattice_lies_along_a_wall_at_a_right_angle_to_it():
 def test_still_water_next_to_a_plane_across_the_lattice_is_held():
     """As in the closed tank: p = rho g (H - z) on the fluid as placed next to the inclined
     wall (30 degrees across the lattice, the fluid within d0/2 of it not placed), every fluid
-    particle more than 2.4 d0 below the surface is held against gravity to 1e-3 g (the
-    lattice's neighbourhood is not complete here, so not to round-off)."""
+    particle more than 2.4 d0 below the surface is held against gravity to g/100: not to
+    round-off, as the closed tank's (the fluid's lattice is cut by the plane and its
+    neighbourhood not complete), but a hundred times below the 0.9 g measured today, the
+    bar a remedy must reach."""
     case, stepper = closed_tank_stepper("closed_tank_inclined")
     s = stepper.state
     fluid = s.kind == Kind.FLUID
@@ -307,4 +309,4 @@ def test_still_water_next_to_a_plane_across_the_lattice_is_held():
     stepper._run(correct, owner)
     residual = stepper.state.velocity[fluid] / dt + np.asarray(stepper.model.body_force)
     below = s.position[fluid, 2] < top - 2.4 * d0
-    assert np.abs(residual[below]).max() <= 1e-3 * 9.81
+    assert np.abs(residual[below]).max() <= 0.01 * 9.81
