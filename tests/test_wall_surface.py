@@ -117,16 +117,10 @@ def closed_tank_stepper(name: str = "closed_tank"):
     return case, make_stepper(case)
 
 
-@pytest.mark.parametrize("name", ["closed_tank", "plate_in_a_tank"])
-def test_still_water_in_a_closed_tank_is_held_exactly(name):
-    """The pressure gradient of still water, p = rho g (H - z) on the lattice, with the walls
-    by their surface: every fluid particle more than 2 d0 below the surface (every layer,
-    next to every wall, along the edges and in the corners) is held against gravity to
-    1e-9 g (round-off; the free surface's particles, whose neighbourhood is cut, are not
-    judged). The hydrostatic continuation, the projection on the span of the walls' normals
-    and the moment along the walls are each needed for this: without any of them the
-    particles next to a wall or an edge are off by 1 to 60 m/s^2. The same behind a plate
-    one layer thick (0.56 m/s^2 next to it without the points seen past it)."""
+def still_water_residual(name: str, below_surface: float) -> np.ndarray:
+    """One correction step of the example ``name`` by its surfaces from rest with
+    p = rho g (H - z) on the fluid as placed (H half a spacing above its highest particle):
+    the acceleration left on each fluid particle more than ``below_surface`` d0 below H."""
     case, stepper = closed_tank_stepper(name)
     s = stepper.state
     fluid = s.kind == Kind.FLUID
@@ -139,9 +133,22 @@ def test_still_water_in_a_closed_tank_is_held_exactly(name):
     (correct, owner), = [(p, o) for _, p, o in stepper.plan.passes if p.name == "correct"]
     stepper._run(correct, owner)
     residual = stepper.state.velocity[fluid] / dt + np.asarray(stepper.model.body_force)
-    below = s.position[fluid, 2] < top - 2.0 * d0
-    assert below.sum() > 1000
-    assert np.abs(residual[below]).max() <= 1e-9 * 9.81
+    return residual[s.position[fluid, 2] < top - below_surface * d0]
+
+
+@pytest.mark.parametrize("name", ["closed_tank", "plate_in_a_tank"])
+def test_still_water_in_a_closed_tank_is_held_exactly(name):
+    """The pressure gradient of still water, p = rho g (H - z) on the lattice, with the walls
+    by their surface: every fluid particle more than 2 d0 below the surface (every layer,
+    next to every wall, along the edges and in the corners) is held against gravity to
+    1e-9 g (round-off; the free surface's particles, whose neighbourhood is cut, are not
+    judged). The hydrostatic continuation, the projection on the span of the walls' normals
+    and the moment along the walls are each needed for this: without any of them the
+    particles next to a wall or an edge are off by 1 to 60 m/s^2. The same behind a plate
+    one layer thick (0.56 m/s^2 next to it without the points seen past it)."""
+    residual = still_water_residual(name, 2.0)
+    assert len(residual) > 1000
+    assert np.abs(residual).max() <= 1e-9 * 9.81
 
 
 def test_a_particle_collides_with_a_surface_only_while_it_approaches():
@@ -296,17 +303,5 @@ def test_still_water_next_to_a_plane_across_the_lattice_is_held():
     round-off, as the closed tank's (the fluid's lattice is cut by the plane and its
     neighbourhood not complete), but a hundred times below the 0.9 g measured today, the
     bar a remedy must reach."""
-    case, stepper = closed_tank_stepper("closed_tank_inclined")
-    s = stepper.state
-    fluid = s.kind == Kind.FLUID
-    d0 = case.particles.d0
-    top = s.position[fluid, 2].max() + 0.5 * d0
-    s.pressure[:] = 0.0
-    s.pressure[fluid] = stepper.model.density * 9.81 * (top - s.position[fluid, 2])
-    s.velocity[:] = 0.0
-    stepper._dt = dt = 1e-6
-    (correct, owner), = [(p, o) for _, p, o in stepper.plan.passes if p.name == "correct"]
-    stepper._run(correct, owner)
-    residual = stepper.state.velocity[fluid] / dt + np.asarray(stepper.model.body_force)
-    below = s.position[fluid, 2] < top - 2.4 * d0
-    assert np.abs(residual[below]).max() <= 0.01 * 9.81
+    residual = still_water_residual("closed_tank_inclined", 2.4)
+    assert np.abs(residual).max() <= 0.01 * 9.81
