@@ -3,11 +3,12 @@ step (the law's viscous term, the collisions, the pressure gradient) has given i
 as a share of g sin(theta) t (docs/validation.md, "The no-slip start-up").
 
 Each step, the fluid particles are binned by layer (z / d0 at the step's start) and each term's
-mean x-velocity change per layer is summed; every ``--every`` seconds a row shows each layer's
-u / (g sin(theta) t) and the three sums over g sin(theta) t (what is left of 1 - u/(g sin t)
-is the particles' moving between layers). ``--numerics`` takes a [numerics] table as JSON,
-``--jitter`` moves each fluid particle from the lattice by up to that share of d0 (a uniform
-random offset on each axis, seed 1) before the first step.
+x-velocity change is summed per layer (``analysis.stress_budget.StressBudget.layer_changes``)
+and divided by the layer's particles at the start; every ``--every`` seconds a row shows each
+layer's u / (g sin(theta) t) and the three terms' shares of g sin(theta) t (what is left of
+1 - u/(g sin t) is the particles' moving between layers). ``--numerics`` takes a [numerics]
+table as JSON, ``--jitter`` moves each fluid particle from the lattice by up to that share of
+d0 (a uniform random offset on each axis, seed 1) before the first step.
 
     .venv/bin/python scripts/sliding_layer_budget.py --bed noslip --d0 0.005 --end 0.35
 """
@@ -20,46 +21,18 @@ import math
 
 import numpy as np
 
+from debrismps.analysis.stress_budget import StressBudget
 from debrismps.kinds import Kind
 from debrismps.solver.schedules import TimeInterval
 from debrismps.validation.common import example_case, simulation_for
 
-TERMS = ("viscous", "collision", "pressure")
+# the budget's terms, as ``StressBudget`` names them: the law's (here the viscous term), the
+# collisions', the pressure gradient's
+TERMS = ("law", "collision", "pressure")
 
 
-class LayerBudget:
-    """A pass observer of the CPU stepper: each term's x-velocity change, per layer."""
-
-    def __init__(self, d0: float, layers: int):
-        self.d0 = d0
-        self.layers = layers
-        self.sums = {t: np.zeros(layers) for t in TERMS}
-        self._step: dict = {}
-
-    def layer_of(self, z: np.ndarray) -> np.ndarray:
-        return np.clip((z / self.d0).astype(int), 0, self.layers - 1)
-
-    def __call__(self, name: str, stepper) -> None:
-        s = stepper.state
-        step = self._step
-        if name == "predict":
-            fluid = s.kind == Kind.FLUID
-            layer = self.layer_of(s.position[fluid, 2])
-            step.clear()
-            step.update(fluid=fluid, layer=layer,
-                        count=np.bincount(layer, minlength=self.layers),
-                        viscous=stepper._dt * stepper._acceleration[fluid, 0])
-        elif name == "collide_and_compress":
-            step["before"] = s.velocity[step["fluid"], 0].copy()
-        elif name == "correct":
-            after = s.velocity[step["fluid"], 0].copy()
-            step["collision"] = after - step["before"]
-            step["before"] = after
-        elif "before" in step and "pressure" not in step:  # the first call after the correction
-            step["pressure"] = s.velocity[step["fluid"], 0] - step["before"]
-            for term in TERMS:
-                self.sums[term] += np.bincount(step["layer"], weights=step[term],
-                                               minlength=self.layers) / step["count"]
+def layer_of(z: np.ndarray, d0: float, layers: int) -> np.ndarray:
+    return np.clip((z / d0).astype(int), 0, layers - 1)
 
 
 def main() -> None:
@@ -81,9 +54,13 @@ def main() -> None:
         offset = np.random.default_rng(1).uniform(-1.0, 1.0, (fluid.sum(), 3))
         sim.state.position[fluid] += args.jitter * args.d0 * offset
     layers = round(case.geometry.depth / args.d0)
-    budget = LayerBudget(args.d0, layers)
-    sim.stepper.pass_observers.append(budget)
     along = case.gravity.magnitude * math.sin(math.radians(case.gravity.slope_deg))
+    budget = StressBudget(np.arange(1, layers) * args.d0, area=1.0, particle_mass=1.0,
+                          gravity_along=along, start_time=0.0)  # the layers' planes
+    sim.stepper.pass_observers.append(budget)
+    fluid = sim.state.kind == Kind.FLUID
+    count = np.bincount(layer_of(sim.state.position[fluid, 2], args.d0, layers),
+                        minlength=layers)
     print("t [s] | u / (g sin t), layers from the bed | "
           + " | ".join(f"{t} / (g sin t)" for t in TERMS))
 
@@ -91,12 +68,13 @@ def main() -> None:
         if s.time <= 0.0:
             return
         fluid = s.state.kind == Kind.FLUID
-        layer = budget.layer_of(s.state.position[fluid, 2])
+        layer = layer_of(s.state.position[fluid, 2], args.d0, layers)
         u = np.bincount(layer, weights=s.state.velocity[fluid, 0], minlength=layers) \
             / np.bincount(layer, minlength=layers)
         scale = along * s.time
+        changes = budget.layer_changes()
         print(f"{s.time:.3f} | " + " ".join(f"{x:.3f}" for x in u / scale) + " | "
-              + " | ".join(" ".join(f"{x:+.3f}" for x in budget.sums[t] / scale)
+              + " | ".join(" ".join(f"{x:+.3f}" for x in changes[t] / count / scale)
                            for t in TERMS), flush=True)
 
     sim.add_callback("budget", row, TimeInterval(args.every))

@@ -11,7 +11,9 @@ follows its law, the law's term carries all of it.
 
 ``StressBudget`` is a pass observer of the CPU stepper (``ExplicitMPS.pass_observers``): it
 sees the velocity before and after each pass and sums each term's change over the particles
-above each plane; the pressure's change ends where the open boundaries' passes begin. ``layer_structure`` measures how the particles are packed, layer by layer.
+of each layer between the planes (``layer_changes``), and so over those above each plane; the
+pressure's change ends where the open boundaries' passes begin. ``layer_structure`` measures
+how the particles are packed, layer by layer.
 """
 
 from __future__ import annotations
@@ -61,8 +63,9 @@ class StressBudget:
         self.mass = particle_mass
         self.gravity_along = gravity_along
         self.start_time = start_time
-        self._sums = {t: np.zeros(len(self.edges)) for t in TERMS}
-        self._count_time = np.zeros(len(self.edges))  # sum over steps of dt x particles above
+        # per layer between the planes (below the first, between two, above the last)
+        self._sums = {t: np.zeros(len(self.edges) + 1) for t in TERMS}
+        self._count_time = np.zeros(len(self.edges) + 1)  # sum over steps of dt x particles
         self._seconds = 0.0
         self._step = None
 
@@ -90,25 +93,35 @@ class StressBudget:
             self._add(step)
             self._step = None
 
-    def _above(self, z: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """For each plane, the sum of ``values`` over the particles above it."""
+    def _per_layer(self, z: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The sum of ``values`` over the particles of each layer between the planes."""
         below = np.searchsorted(self.edges, z, side="left")  # how many planes lie below
-        per_bin = np.bincount(below, weights=values, minlength=len(self.edges) + 1)
-        return np.cumsum(per_bin[::-1])[::-1][1:]  # plane k: the particles with below > k
+        return np.bincount(below, weights=values, minlength=len(self.edges) + 1)
+
+    @staticmethod
+    def _above(per_layer: np.ndarray) -> np.ndarray:
+        """For each plane, the sum over the layers above it."""
+        return np.cumsum(per_layer[::-1])[::-1][1:]  # plane k: the layers past k
 
     def _add(self, step: dict) -> None:
         for term in TERMS:
-            self._sums[term] += self._above(step["z"], step[term])
-        self._count_time += step["dt"] * self._above(step["z"], np.ones_like(step["z"]))
+            self._sums[term] += self._per_layer(step["z"], step[term])
+        self._count_time += step["dt"] * self._per_layer(step["z"], np.ones_like(step["z"]))
         self._seconds += step["dt"]
+
+    def layer_changes(self) -> dict[str, np.ndarray]:
+        """Each term's x-velocity change, summed over the particles of each layer between the
+        planes (below the first, between two, above the last) and the steps observed."""
+        return {t: self._sums[t].copy() for t in TERMS}
 
     def table(self) -> BudgetTable:
         if self._seconds == 0.0:
             raise ValueError("no step was observed after the start time")
         scale = -self.mass / (self.area * self._seconds)
-        weight = self.mass * self.gravity_along * self._count_time / (self.area * self._seconds)
-        return BudgetTable(self.edges.copy(), *(scale * self._sums[t] for t in TERMS),
-                           weight=weight, seconds=self._seconds)
+        weight = (self.mass * self.gravity_along * self._above(self._count_time)
+                  / (self.area * self._seconds))
+        stresses = (scale * self._above(self._sums[t]) for t in TERMS)
+        return BudgetTable(self.edges.copy(), *stresses, weight=weight, seconds=self._seconds)
 
 
 def layer_structure(state, domain, edges: np.ndarray) -> dict:

@@ -12,11 +12,11 @@ distance to the nearest wall (the least of the walls' distances):
   (``ParticleState.wall_area``): a slab d0 thick behind a plane holds one lattice point per
   d0^2 of it on average, whatever its angle to the lattice; a point whose foot on its wall's
   surface lies behind another wall (in a corner where they meet) stands for none, as on the
-  tank, and one whose foot lies on another wall's surface for half (``_on_its_face``). But a plane at a rational angle to the lattice (45 degrees: normal
-  (0, 1, 1)/sqrt(2)) holds its points on levels a spacing s apart, and the slab holds m of
-  them, m s/d0 points per d0^2 (1.41 at 45 degrees): the first layer's points of each wall
-  and normal whose distances lie on equally spaced levels stand for d0^3 / (m s) each
-  (``first_layer_areas``);
+  tank, and one whose foot lies on another wall's surface for half (``_on_its_face``). But a
+  plane at a rational angle to the lattice (45 degrees: normal (0, 1, 1)/sqrt(2)) holds its
+  points on levels a spacing s apart, and the slab holds m of them, m s/d0 points per d0^2
+  (1.41 at 45 degrees): the first layer's points of each flat wall and normal whose
+  distances lie on equally spaced levels stand for d0^3 / (m s) each (``first_layer_areas``);
 * a point on a wall's surface, to within ``TIE`` d0, is behind it (a plane at 45 degrees
   passes through lattice points, and the sign of their float distance is noise).
 A plane that crosses the lattice leaves a staircase of wall particles under it; its normals
