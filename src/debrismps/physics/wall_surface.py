@@ -17,10 +17,11 @@ behind its own wall it lies (``_share``: a partition of unity, so that a point t
 share counts once, and two lattices that cannot meet, at an edge of another angle, blend
 over a band about BLEND d0 wide instead of leaving gaps and overlaps). Under a plane the
 sums are a smooth function of the particle's distance alone, whatever the plane's angle;
-where a flat wall lies along the lattice they are the wall particles' sums at any distance. A point counts where it lies in
-its wall's solid, or behind it as i sees it: where the segment from i passes through a box
-(``seen_distance``), so that a plate thinner than re is a wall to the fluid on either side of
-it as a half-space is, while past a box's convex edge nothing counts that i sees around it.
+where a flat wall lies along the lattice they are the wall particles' sums at any distance.
+A point counts where it lies in its wall's solid, or behind it as i sees it: where the
+segment from i passes through a box (``seen_distance``), so that a plate thinner than re is
+a wall to the fluid on either side of it as a half-space is, while past a box's convex edge
+nothing counts that i sees around it.
 
 * number density: n_i = sum over the fluid neighbours of w_ij + sum_k w(|r_k|);
 * pressure gradient: each point pushes along the normal n of the wall, r_k -> P r_k =
