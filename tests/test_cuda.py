@@ -399,6 +399,34 @@ def test_outflow_on_the_device_matches_cpu():
 
 
 
+def test_a_terrains_open_edges_on_the_device_match_cpu(tmp_path):
+    """A block on a plane DEM, moved to 0.05 d0 short of the east edge and launched east: the
+    first step retires the column that crosses, on the device as on the CPU, each counted on
+    the east edge."""
+    from test_terrain import block_on_the_plane
+    from debrismps.boundaries.open_edges import OpenEdges
+    case = block_on_the_plane(tmp_path, 6, 3, 9, 6, d0=1.0, end_time=1.0, columns=6, rows=6,
+                              headroom=2.0)
+
+    def to_the_edge(stepper):
+        fluid = stepper.state.kind == Kind.FLUID
+        east = stepper.boundaries[0].bounds["east"]
+        shift = east - 0.05 - float(stepper.state.position[fluid, 0].max())
+        stepper.state.position[fluid, 0] += shift
+        stepper.state.velocity[fluid] = (20.0, 0.0, 0.0)
+
+    cpu, gpu = both_from(case, to_the_edge)
+    released = gpu.state.count(Kind.FLUID)
+    assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
+    assert_same_state(cpu, gpu)
+    edges_cpu, edges_gpu = cpu.boundaries[0], gpu.boundaries[0]
+    assert isinstance(edges_gpu, OpenEdges)
+    assert edges_gpu.removed == edges_cpu.removed
+    assert edges_gpu.removed["east"] == released - gpu.state.count(Kind.FLUID) > 0
+    assert sum(edges_gpu.removed.values()) == edges_gpu.removed["east"]
+    assert gpu.counters.removed_outside == cpu.counters.removed_outside == 0
+
+
 @pytest.mark.parametrize("rule, fluid, wall_gradient", [
     ("normal", "velocity", "normal"), ("pair", "velocity", "pair"),
     ("normal", "position", "normal"), ("normal", "fluctuation", "normal"),

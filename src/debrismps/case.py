@@ -284,8 +284,48 @@ class WallsGeometry(Section):
 
 
 
+class ReleaseArea(Section):
+    """Fluid at t = 0 over the ground inside a polygon, to a depth measured vertically."""
+
+    polygon: tuple[tuple[float, float], ...]  # its corners (x, y) in the DEM's coordinates, m
+    depth: Positive  # of the fluid over the ground, measured vertically, m
+
+    @model_validator(mode="after")
+    def _a_polygon(self):
+        import shapely
+        if len(self.polygon) < 3:
+            raise ValueError(f"polygon = {[list(p) for p in self.polygon]} has "
+                             f"{len(self.polygon)} corners; a release area needs at least 3")
+        shape = shapely.Polygon(self.polygon)
+        if not shape.is_valid or shape.area <= 0.0:
+            raise ValueError(f"polygon = {[list(p) for p in self.polygon]} is not a simple "
+                             f"polygon ({shapely.is_valid_reason(shape)}): give its corners "
+                             f"in order around it, without crossing edges")
+        return self
+
+
+class TerrainGeometry(Section):
+    """A terrain from a DEM as a wall, in the z-up frame (x east, y north, local to the
+    DEM's origin: ``io.dem``), and fluid over its release areas at t = 0
+    (``geometry.terrain``). Fluid leaving the box across its edges is retired and counted
+    (``boundaries.open_edges``)."""
+
+    type: Literal["terrain"]
+    dem: str  # a GeoTIFF or an ESRI ASCII grid, relative to the case file
+    crop: tuple[float, float, float, float] | None = None  # west, south, east, north; DEM CRS
+    wall: WallKind = "noslip"
+    headroom: Positive = 10.0  # how far the box reaches above the highest ground, m
+    release: tuple[ReleaseArea, ...]
+
+    @model_validator(mode="after")
+    def _some_release(self):
+        if not self.release:
+            raise ValueError("release = []: give at least one [[geometry.release]]")
+        return self
+
+
 Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, SlopeLayerGeometry,
-                           FlumeGeometry, WallsGeometry],
+                           FlumeGeometry, WallsGeometry, TerrainGeometry],
                      Field(discriminator="type")]
 
 
@@ -441,6 +481,7 @@ class Case(Section):
     bed: Bed | None = None
     measurements: Measurements = Measurements()
     _hydrograph: Any = PrivateAttr(None)  # the inflow's, read once when the case is checked
+    _dem: Any = PrivateAttr(None)  # a terrain's, read once when the case is checked
 
     @model_validator(mode="after")
     def _wall_forces_on_the_cpu(self):
@@ -453,9 +494,10 @@ class Case(Section):
 
     @model_validator(mode="after")
     def _gauges_across_a_width(self):
-        if self.measurements.gauges and self.geometry.type == "walls":
+        if self.measurements.gauges and self.geometry.type in ("walls", "terrain"):
             raise ValueError("measurements.gauges average across a channel's width, and a "
-                             'geometry.type = "walls" has none; leave gauges out')
+                             f'geometry.type = "{self.geometry.type}" has none; leave gauges '
+                             f'out')
         return self
 
     @model_validator(mode="after")
@@ -533,6 +575,46 @@ class Case(Section):
                     f"neighbour cutoff (re + skin) d0 = {cutoff:.4g} m, i.e. >= {2 * cutoff:.4g} m")
         return self
 
+    @model_validator(mode="after")
+    def _terrain(self):
+        g = self.geometry
+        if g.type != "terrain":
+            return self
+        if self.gravity.slope_deg != 0.0:
+            raise ValueError(f"gravity.slope_deg = {self.gravity.slope_deg}: a terrain is in the "
+                             f"z-up frame, where gravity is (0, 0, -g) and the DEM gives the "
+                             f"slopes; leave slope_deg out")
+        if self.numerics.wall_model != "particles":
+            raise ValueError('numerics.wall_model = "surface" takes planes, bowls and boxes; a '
+                             'terrain\'s wall is its wall particles (docs/terrain.md): give '
+                             'wall_model = "particles"')
+        from .geometry.terrain import Release  # the geometry package reads cases
+        from .io.dem import DemError, read_dem
+        d0 = self.particles.d0
+        try:
+            dem = read_dem(g.dem, g.crop, d0)
+        except DemError as error:
+            raise ValueError(f"geometry.dem: {error}") from None
+        width, length = dem.extent
+        if min(width, length) < 2 * d0:
+            raise ValueError(f"geometry.dem: the terrain is {width:.6g} by {length:.6g} m, less "
+                             f"than two particles across at d0 = {d0} m")
+        west, south = dem.origin[:2]
+        for k, area in enumerate(g.release):
+            release = Release.of(area, dem)
+            lo_x, lo_y, hi_x, hi_y = release.polygon.bounds
+            if hi_x <= 0.0 or hi_y <= 0.0 or lo_x >= width or lo_y >= length:
+                raise ValueError(f"geometry.release[{k}]: its polygon lies outside the terrain, "
+                                 f"which covers x {west:.6g} to {west + width:.6g}, y "
+                                 f"{south:.6g} to {south + length:.6g} in the DEM's "
+                                 f"coordinates")
+        self._dem = dem
+        return self
+
+    def terrain_dem(self):
+        """A terrain's DEM (``io.dem.Dem``), as the case's check read it."""
+        return self._dem
+
     # After _resolvable: a flume less than a particle wide has no inflow section to divide by.
     @model_validator(mode="after")
     def _flume_and_inflow(self):
@@ -593,7 +675,7 @@ def _resolved_lengths(geometry) -> dict[str, float]:
              "channel": ("length", "width", "gap"),
              "slope_layer": ("length", "width", "depth"),
              "flume": ("length", "width", "side_wall_height"),
-             "walls": ()}[geometry.type]
+             "walls": (), "terrain": ("headroom",)}[geometry.type]
     lengths = {n: getattr(geometry, n) for n in names}
     if geometry.type == "walls":
         lengths.update({f"upper - lower along {axis}": hi - lo
@@ -717,7 +799,7 @@ def parse_case(raw: dict, source: str = "case") -> Case:
 # (section, key) of the values that name a data file, relative to the case file: resolved
 # when a case is loaded, copied with it by ``debrismps examples copy``, and part of the case's
 # identity by their content (``data_files``).
-FILE_KEYS = (("inflow", "hydrograph"),)
+FILE_KEYS = (("inflow", "hydrograph"), ("geometry", "dem"))
 
 
 def data_files(table: dict) -> dict[str, dict[str, str]]:
@@ -798,6 +880,11 @@ def estimate_particles(case: Case) -> float:
     def volume(cubic_metres: float) -> float:
         return float(np.rint(cubic_metres / d0 / d0 / d0))
 
+    if g.type == "terrain":
+        from .geometry.terrain import Release, estimate_terrain_particles
+        dem = case.terrain_dem()
+        return estimate_terrain_particles(dem, [Release.of(r, dem) for r in g.release], d0,
+                                          g.headroom)
     if g.type == "walls":
         from .geometry.walls import estimate_particles as walls_estimate
         return walls_estimate([w.solid() for w in g.walls], g.lower, g.upper, g.periodic,

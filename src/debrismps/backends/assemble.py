@@ -13,8 +13,10 @@ import numpy as np
 
 from ..boundaries import Inflow, Outflow
 from ..boundaries.bed_friction import BedFriction
+from ..boundaries.open_edges import OpenEdges
 from ..boundaries.wall_surfaces import WallSurfaces
 from ..case import Case
+from ..domain import Domain
 from ..geometry import build, wall_names, wall_shapes
 from ..operators.kernel import KernelConstants
 from ..rheology import Rheology
@@ -30,7 +32,7 @@ def assemble(case: Case) -> Parts:
     surfaces = build_surfaces(case, shapes)
     if surfaces is not None:
         state.take(np.flatnonzero(surfaces.clearance(state, case.particles.d0)))
-    state, boundaries = build_boundaries(case, state)
+    state, boundaries = build_boundaries(case, state, domain)
     d0 = case.particles.d0
     n = case.numerics
     model = FluidModel(density=case.bulk_density(), sound_speed=n.sound_speed,
@@ -66,8 +68,13 @@ def build_forces(case: Case, state: ParticleState) -> tuple:
     return (bed,) if bed is not None else ()
 
 
-def build_boundaries(case: Case, state: ParticleState) -> tuple[ParticleState, tuple]:
-    """Inflow and outflow of a flume; returns (state with the inlet conveyor, boundaries)."""
+def build_boundaries(case: Case, state: ParticleState,
+                     domain: Domain) -> tuple[ParticleState, tuple]:
+    """Inflow and outflow of a flume, a terrain's open edges; returns (state with the inlet
+    conveyor, boundaries)."""
+    if case.geometry.type == "terrain":
+        (west, south, _), (east, north, _) = domain.lower, domain.upper
+        return state, (OpenEdges(west, east, south, north, case.particles.d0 ** 3),)
     if case.inflow is None:
         return state, ()
     d0 = case.particles.d0

@@ -2,6 +2,7 @@
 
 from .hydrograph import Hydrograph
 from .inflow import Inflow
+from .open_edges import OpenEdges
 from .outflow import Outflow
 
-__all__ = ["Hydrograph", "Inflow", "Outflow"]
+__all__ = ["Hydrograph", "Inflow", "OpenEdges", "Outflow"]

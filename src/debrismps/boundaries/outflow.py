@@ -23,16 +23,22 @@ def parking_offset(domain_length: np.ndarray, cutoff: float) -> float:
 
 
 @njit(inline="always", cache=True)
-def retire_at(position, velocity, kind, number_density, pressure, x_end, offset, i):
-    """Retire particle i if it is fluid and past x_end; returns 1 if it was retired."""
-    if kind[i] != FLUID or not position[i, 0] > x_end:
-        return 0
+def park(position, velocity, kind, number_density, pressure, offset, i):
+    """Retire particle i: REMOVED, at rest, ``offset`` down x, out of every sum."""
     kind[i] = REMOVED
     for a in range(3):
         velocity[i, a] = 0.0
     position[i, 0] += offset
     number_density[i] = 0.0
     pressure[i] = 0.0
+
+
+@njit(inline="always", cache=True)
+def retire_at(position, velocity, kind, number_density, pressure, x_end, offset, i):
+    """Retire particle i if it is fluid and past x_end; returns 1 if it was retired."""
+    if kind[i] != FLUID or not position[i, 0] > x_end:
+        return 0
+    park(position, velocity, kind, number_density, pressure, offset, i)
     return 1
 
 

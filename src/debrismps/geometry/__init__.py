@@ -13,6 +13,7 @@ from .flume import FLUME_WALLS, build_flume
 from .lattice import lattice_counts
 from .shapes import HalfSpace
 from .tank import TANK_WALLS, build_tank
+from .terrain import TERRAIN_WALLS, Release, build_terrain, terrain_shape
 from .walls import build_walls
 
 
@@ -31,6 +32,12 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
                                     g.lower, g.upper, g.fluid_lower, g.fluid_upper, g.periodic,
                                     d0, g.fluid_cylinder)
         _check_walls_built(case, state)
+        return state, domain
+    if g.type == "terrain":
+        dem = case.terrain_dem()
+        releases = [Release.of(r, dem) for r in g.release]
+        state, domain = build_terrain(dem, releases, g.wall, d0, g.headroom)
+        _check_releases_filled(case, state, releases)
         return state, domain
     if g.type == "slope_layer":
         state, domain = build_channel(g.length, g.width, g.depth, d0, g.bed, upper_plate=False,
@@ -59,6 +66,17 @@ def _check_walls_built(case: Case, state: ParticleState) -> None:
                             f"the box, or behind another wall")
 
 
+def _check_releases_filled(case: Case, state: ParticleState, releases) -> None:
+    """A release area that holds no fluid particle is a mistake in the case file."""
+    fluid = state.position[state.kind == Kind.FLUID]
+    for k, release in enumerate(releases):
+        if not np.any(release.contains(fluid[:, 0], fluid[:, 1])):
+            raise CaseError(f"geometry.release[{k}]: no fluid particle: the polygon lies over "
+                            f"no ground of the DEM, or is thinner than a particle, or its "
+                            f"depth {release.depth} m is less than one at d0 = "
+                            f"{case.particles.d0} m")
+
+
 def wall_shapes(case: Case) -> tuple:
     """The shape of each named wall (``wall_names``; ``shapes``), None for a name that has no
     particles: the walls by their surface (``[numerics] wall_model = "surface"``) take these.
@@ -67,6 +85,8 @@ def wall_shapes(case: Case) -> tuple:
     d0 = case.particles.d0
     if g.type == "walls":
         return tuple(w.solid() for w in g.walls)
+    if g.type == "terrain":
+        return (terrain_shape(case.terrain_dem()),)
     bed = HalfSpace((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
     if g.type == "slope_layer":
         return (bed, None)
@@ -90,10 +110,12 @@ def wall_names(case: Case) -> tuple[str, ...]:
     kind = case.geometry.type
     if kind == "walls":
         return tuple(w.name for w in case.geometry.walls)
+    if kind == "terrain":
+        return TERRAIN_WALLS
     if kind in ("channel", "slope_layer"):
         return CHANNEL_WALLS
     return FLUME_WALLS if kind == "flume" else TANK_WALLS
 
 
 __all__ = ["build", "wall_names", "wall_shapes", "build_tank", "build_channel", "build_flume",
-           "build_walls"]
+           "build_walls", "build_terrain"]

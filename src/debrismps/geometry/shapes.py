@@ -14,7 +14,8 @@ The formula of each shape is one compiled function (``physics.wall_surface.surfa
 which the builders call over arrays of points (``surface_distances``, beside it, so that numba's
 cache of the loop is renewed with the formula) and the step's walls by their surface call at
 each particle: a shape is a code (``PLANE``, ``PARABOLOID``, ``BOX``) and a row of eight
-parameters.
+parameters. A terrain's ``HeightField`` is a grid, not a row: its distance is numpy's, for the
+builders only, and the walls by their surface do not take it (docs/terrain.md).
 """
 
 from __future__ import annotations
@@ -113,3 +114,56 @@ def shape_table(shapes) -> tuple[np.ndarray, np.ndarray]:
     codes = np.array([s.code for s in shapes], dtype=np.int64)
     parameters = np.array([s.parameters() for s in shapes]).reshape(len(shapes), PARAMETERS)
     return codes, parameters
+
+
+HEIGHT_FIELD = -1  # no compiled formula: the walls by their surface do not take it
+
+
+@dataclass(frozen=True, eq=False)
+class HeightField(Shape):
+    """The solid below a terrain z = h(x, y), h bilinear between the cell centres of a grid
+    (``io.dem.Dem``: ``elevation[j, i]`` at x0 + i dx, y0 + j dy; constant past the outer
+    centres). d = (z - h) / sqrt(1 + |grad h|^2) and n = (-h_x, -h_y, 1) / sqrt(1 + |grad
+    h|^2), grad h the bilinear patch's at the point: exact for a plane, and, as the bowl's,
+    to first order in the distance over the radius of curvature elsewhere. Where a corner of
+    the point's cell has no data there is no ground: d = +inf."""
+
+    elevation: np.ndarray
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    code = HEIGHT_FIELD
+
+    def parameters(self) -> np.ndarray:
+        raise NotImplementedError("a height field has no row of parameters: the walls by "
+                                  "their surface do not take it")
+
+    def ground(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, ...]:
+        """h and its gradient (h_x, h_y) at the points (x, y)."""
+        z = self.elevation
+        ny, nx = z.shape
+        u = np.clip((x - self.x0) / self.dx, 0.0, nx - 1.0)
+        v = np.clip((y - self.y0) / self.dy, 0.0, ny - 1.0)
+        i = np.minimum(u.astype(np.int64), max(nx - 2, 0))
+        j = np.minimum(v.astype(np.int64), max(ny - 2, 0))
+        i1 = np.minimum(i + 1, nx - 1)
+        j1 = np.minimum(j + 1, ny - 1)
+        s, t = u - i, v - j
+        z00, z10, z01, z11 = z[j, i], z[j, i1], z[j1, i], z[j1, i1]
+        h = (1 - s) * (1 - t) * z00 + s * (1 - t) * z10 + (1 - s) * t * z01 + s * t * z11
+        inside_x = (x - self.x0 > 0.0) & (x - self.x0 < (nx - 1) * self.dx)
+        inside_y = (y - self.y0 > 0.0) & (y - self.y0 < (ny - 1) * self.dy)
+        hx = np.where(inside_x, ((1 - t) * (z10 - z00) + t * (z11 - z01)) / self.dx, 0.0)
+        hy = np.where(inside_y, ((1 - s) * (z01 - z00) + s * (z11 - z10)) / self.dy, 0.0)
+        return h, hx, hy
+
+    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        h, hx, hy = self.ground(points[:, 0], points[:, 1])
+        norm = np.sqrt(1.0 + hx * hx + hy * hy)
+        normal = np.stack([-hx / norm, -hy / norm, 1.0 / norm], axis=1)
+        ground = np.isfinite(h)
+        distance = np.where(ground, (points[:, 2] - h) / norm, np.inf)
+        normal[~ground] = (0.0, 0.0, 1.0)
+        return distance, normal
