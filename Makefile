@@ -1,4 +1,5 @@
 # make demo  - create .venv, install, run the demo case and write its figures
+# make demo-terrain - a debris flow down a synthetic torrent DEM, with its hazard maps
 # make test  - create .venv, install, run the test suite
 # make bench - the speed benchmark (debrismps bench)
 # make validate - all validation cases with figures (debrismps validate)
@@ -11,7 +12,7 @@ STAMP := $(VENV)/.installed
 # One numba cache for the checkout: compiled kernels are reused between commands.
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
-.PHONY: install demo test bench validate reproduce clean
+.PHONY: install demo demo-terrain test bench validate reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +27,13 @@ demo: $(STAMP)
 	$(BIN)/debrismps run examples/flume_water.toml --out demo_output --force --d0 0.01 --end-time 1.0
 	@echo "Figures: demo_output/planview.png, profiles.png, timeseries.png, side_view.png;" \
 	      "ParaView: open demo_output/particles.pvd"
+
+# The terrain demo: 3000 m^3 released at the head of a synthetic torrent (a GeoTIFF), d0 = 1 m,
+# 60 s of flow (7 minutes on two cores); the hazard maps are GeoTIFFs in demo_terrain/maps/.
+demo-terrain: $(STAMP)
+	$(BIN)/debrismps run examples/terrain_torrent.toml --out demo_terrain --force
+	@echo "Maps: demo_terrain/maps/*.tif (the DEM's CRS), demo_terrain/maps.png;" \
+	      "ParaView: open demo_terrain/particles.pvd"
 
 # One worker per core; the modules whose tests share an expensive fixture each keep to one
 # worker (their xdist_group). `make test PYTEST_WORKERS=0` runs the suite in one process.
@@ -44,4 +52,4 @@ reproduce: $(STAMP)
 	$(BIN)/debrismps reproduce --out reproduction_output
 
 clean:
-	rm -rf $(VENV) .numba_cache demo_output validation_output reproduction_output
+	rm -rf $(VENV) .numba_cache demo_output demo_terrain validation_output reproduction_output

@@ -463,6 +463,13 @@ class Output(Section):
     wall_forces: bool = False
     wall_force_every: int = Field(5, ge=1)  # sample every this many steps (docs/walls.md: cost)
     moment_point: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m; the moments are about it
+    # maps/: a terrain's hazard maps (io.maps), sampled every map_interval (default the time
+    # series'), on cells of map_cell (default the DEM's cell, at least 2 d0); a cell is reached
+    # where its depth is map_threshold (default two particles' volume over the cell's area)
+    maps: bool = True
+    map_interval: float | None = Field(None, gt=0)  # s
+    map_cell: float | None = Field(None, gt=0)  # m
+    map_threshold: float | None = Field(None, gt=0)  # m
 
 
 class Case(Section):
@@ -610,6 +617,20 @@ class Case(Section):
                                  f"coordinates")
         self._dem = dem
         return self
+
+    @model_validator(mode="after")
+    def _maps_of_a_terrain(self):
+        given = sorted({"map_interval", "map_cell", "map_threshold"} & self.output.model_fields_set)
+        if given and self.geometry.type != "terrain":
+            raise ValueError(f"output.{given[0]}: hazard maps are drawn over a terrain, and "
+                             f'geometry.type = "{self.geometry.type}" has none; leave it out')
+        return self
+
+    def map_cell(self) -> float:
+        """The hazard maps' cell size: ``output.map_cell``, or the DEM's cell, at least 2 d0."""
+        if self.output.map_cell is not None:
+            return self.output.map_cell
+        return max(self._dem.dx, self._dem.dy, 2.0 * self.particles.d0)
 
     def terrain_dem(self):
         """A terrain's DEM (``io.dem.Dem``), as the case's check read it."""

@@ -27,7 +27,48 @@ def plot_run(out: Path) -> list[Path]:
         written.append(plot_planview(planviews, out / "planview.png"))
     if (out / "profiles.csv").exists():
         written.append(plot_profiles([(out.name, out)], out / "profiles.png"))
+    if (out / "maps" / "terrain.tif").exists():
+        written.append(plot_hazard_maps(out / "maps", out / "maps.png"))
     return written
+
+
+def plot_hazard_maps(directory: Path, png_path: Path, dpi: int = 130) -> Path:
+    """The peak flow depth, the peak speed and the arrival time (``io.maps``' GeoTIFFs) over
+    a hillshade of the terrain (matplotlib's LightSource, lit from the north-west), in the
+    DEM's coordinates; cells never reached are left clear."""
+    import rasterio
+    from matplotlib.colors import LightSource
+
+    def read(name):
+        with rasterio.open(directory / name) as src:
+            b = src.bounds
+            return src.read(1, masked=True), (b.left, b.right, b.bottom, b.top), src.res
+
+    ground, extent, (dx, dy) = read("terrain.tif")
+    shade = LightSource(azdeg=315, altdeg=45).hillshade(np.ma.filled(ground, np.nan), dx=dx,
+                                                        dy=dy)
+    depth = read("peak_depth_m.tif")[0]
+    panels = (("peak_depth_m.tif", "peak flow depth [m]", "viridis"),
+              ("peak_speed_m_s.tif", "peak speed [m/s]", "magma"),
+              ("arrival_time_s.tif", "arrival time [s]", "plasma"))
+    from matplotlib.ticker import MaxNLocator
+    aspect = (extent[3] - extent[2]) / (extent[1] - extent[0])
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, len(panels) * (1.2 + 7 * aspect)),
+                             squeeze=False, layout="constrained")
+    for ax, (name, label, cmap) in zip(axes[:, 0], panels):
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+        ax.yaxis.set_major_locator(MaxNLocator(3))
+        values = read(name)[0]
+        shown = np.ma.masked_where(np.ma.getmaskarray(values) | ~(depth > 0), values)
+        ax.imshow(shade, cmap="gray", extent=extent, origin="upper")
+        image = ax.imshow(shown, cmap=cmap, extent=extent, origin="upper", alpha=0.85)
+        fig.colorbar(image, ax=ax, label=label, shrink=0.9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.ticklabel_format(useOffset=False, style="plain")
+    fig.savefig(png_path, dpi=dpi)
+    plt.close(fig)
+    return png_path
 
 
 def plot_planview(paths: list[Path], png_path: Path, vmax: float | None = None,

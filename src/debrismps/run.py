@@ -22,8 +22,11 @@ from .case import Case, CaseError, data_files, estimate_particles
 from .io.checkpoint import (Checkpointer, checkpoint_case, checkpoint_data, checkpoints,
                             intact_checkpoint, restore)
 from .io.files import read_json, write_json
+from .io.maps import MapsOutput
 from .io.ownership import accept_any, claim, empty_only
+from .analysis.hazard_maps import HazardMaps, MapGrid
 from .analysis.wall_loads import WallLoads, surface_pressure
+from .geometry.terrain import Release
 from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries, WallForces,
                          boundary_reports)
 from .progress import ProgressDisplay
@@ -61,9 +64,23 @@ def add_outputs(sim: Simulation, case: Case, out: Path, resumed_at: float | None
     if loads is not None:
         sim.add_output("wall_forces", WallForces(out / "forces.csv", TimeInterval(interval), loads,
                                                  loads.present, resumed_at))
+    if case.geometry.type == "terrain" and o.maps:
+        sim.add_output("maps", terrain_maps(case, out, TimeInterval(o.map_interval or interval),
+                                            resumed_at))
     sim.add_output("checkpointer", Checkpointer(
         out, TimeInterval(o.checkpoint_interval or 10 * o.interval),
         json.dumps(identity, sort_keys=True), o.checkpoints_kept))
+
+
+def terrain_maps(case: Case, out: Path, schedule, resumed_at: float | None) -> MapsOutput:
+    """The hazard maps' output of a terrain case (``io.maps``)."""
+    dem = case.terrain_dem()
+    grid = MapGrid.over(dem.extent, case.map_cell())
+    d0 = case.particles.d0
+    threshold = case.output.map_threshold or 2.0 * d0 ** 3 / (grid.cell_x * grid.cell_y)
+    maps = HazardMaps(grid, d0, case.bulk_density(), threshold)
+    releases = [Release.of(r, dem) for r in case.geometry.release]
+    return MapsOutput(out / "maps", schedule, maps, dem, releases, resumed_at)
 
 
 def observe_walls(case: Case, stepper) -> None:
@@ -231,8 +248,8 @@ def make_summary(sim: Simulation, outcome: Outcome) -> dict:
         "phase_seconds": counters.phase_seconds,
         "rheology": stepper.rheology.report(),
         **{force.name: force.report() for force in stepper.forces},
-        **({"wall_forces": sim.outputs["wall_forces"].report()}
-           if "wall_forces" in sim.outputs else {}),
+        **{name: sim.outputs[name].report() for name in ("wall_forces", "maps")
+           if name in sim.outputs},
         "kernel": {"d0": stepper.kernel.d0, "re": stepper.kernel.re, "n0": stepper.kernel.n0,
                    "lambda": stepper.kernel.lam},
         "machine": {"cores": os.cpu_count(), "numba_threads": numba.get_num_threads(),
