@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from debrismps.boundaries.bed_friction import BAND, BED_FRICTION, FACING
+from debrismps.boundaries.bed_friction import BAND, BED_FRICTION, FACING, THIN
 from debrismps.kinds import Kind
 from debrismps.cpu.drivers import run_pass
 from debrismps.validation.bed_friction import layer_reference
@@ -15,12 +15,18 @@ UP = (-math.sin(math.radians(10.0)), 0.0, math.cos(math.radians(10.0)))
 
 
 def friction_written_out(position, velocity, pressure, acceleration, kind, normal, period,
-                         start, neighbours, body_force, dt, mu, inverse_xi, g, rho, d0):
+                         start, neighbours, body_force, dt, mu, inverse_xi, g, rho, d0,
+                         overburden):
     """The module docstring's friction in numpy: the accelerations after it, the particles on
-    the bed and the total force."""
+    the bed, the total force and how many took the weight standing on them as sigma_n."""
     out = acceleration.copy()
-    on_bed, total = 0, 0.0
+    on_bed, total, by_weight = 0, 0.0, 0
     up = np.array(UP)
+
+    def offset(i, j):
+        d = position[j] - position[i]
+        return d - period * np.round(d / np.where(period > 0, period, 1.0))
+
     for i in np.flatnonzero(kind == Kind.FLUID):
         best, n = np.inf, None
         for j in neighbours[start[i]:start[i + 1]]:
@@ -34,6 +40,13 @@ def friction_written_out(position, velocity, pressure, acceleration, kind, norma
             continue
         on_bed += 1
         sigma = max(pressure[i], 0.0) + rho * g * (n @ up) * max(best - d0 / 2, 0.0)
+        above = [offset(i, j)[2] for j in neighbours[start[i]:start[i + 1]]
+                 if kind[j] == Kind.FLUID and offset(i, j)[2] > 0
+                 and offset(i, j)[0] ** 2 + offset(i, j)[1] ** 2 < d0 ** 2 / 4]
+        weight = rho * g * (n @ up) * (max(best - d0 / 2, 0.0)
+                                       + n[2] * (max(above, default=0.0) + d0 / 2))
+        if overburden and max(above, default=0.0) < THIN * d0:
+            sigma, by_weight = weight, by_weight + 1
         u = velocity[i]
         sliding = u - (u @ n) * n
         capacity = (mu * sigma + rho * g * (sliding @ sliding) * inverse_xi) / (rho * d0)
@@ -43,11 +56,12 @@ def friction_written_out(position, velocity, pressure, acceleration, kind, norma
         friction = min(capacity, speed / dt)
         out[i] -= friction * wt / speed
         total += friction * rho * d0**3
-    return out, on_bed, total
+    return out, on_bed, total, by_weight
 
 
+@pytest.mark.parametrize("overburden", [1, 0], ids=["overburden", "pressure"])
 @pytest.mark.parametrize("dt, xi", [(1e-4, 50.0), (2e-2, math.inf)], ids=["sliding", "holding"])
-def test_the_rule_against_the_oracle(disordered, dt, xi):
+def test_the_rule_against_the_oracle(disordered, dt, xi, overburden):
     # A disordered block: free-slip walls below z = 0.02, most of them facing up (tilted, so
     # that the normals are off the axes), some facing across (a side wall: not the bed); a
     # random velocity, pressure (some negative) and acceleration. With the long step the
@@ -71,8 +85,8 @@ def test_the_rule_against_the_oracle(disordered, dt, xi):
     pressure = rng.normal(200.0, 300.0, n)
     acceleration = rng.normal(scale=2.0, size=(n, 3))
     body_force = np.array([1.7, 0.0, -9.66])
-    parameters = (0.4, 1.0 / xi, 9.81, 1800.0, kernel.d0)
-    expected, on_bed, total = friction_written_out(
+    parameters = (0.4, 1.0 / xi, 9.81, 1800.0, kernel.d0, float(overburden))
+    expected, on_bed, total, by_weight = friction_written_out(
         position, velocity, pressure, acceleration, kind, normal, domain.period, nl.start,
         nl.neighbours, body_force, dt, *parameters)
     out = acceleration.copy()
@@ -82,6 +96,7 @@ def test_the_rule_against_the_oracle(disordered, dt, xi):
         "bed_parameters": parameters, "up": UP, "acceleration": out},
         np.flatnonzero(kind == Kind.FLUID))
     assert 0 < on_bed < np.count_nonzero(kind == Kind.FLUID)  # the band was exercised
+    assert (by_weight > 0) == bool(overburden)  # and the weight, where it is asked for
     assert counted == on_bed
     assert force == pytest.approx(total, rel=1e-10)
     assert np.abs(out - expected).max() < 1e-10 * np.abs(expected).max()
@@ -191,3 +206,28 @@ def test_the_plan_shows_the_bed_after_the_law(capsys):
     passes = [line.split()[1] for line in capsys.readouterr().out.splitlines()
               if line and not line.startswith(" ")]
     assert passes[:3] == ["viscous", "bed_friction", "predict"]
+
+
+@pytest.mark.parametrize("normal_stress, within", [("overburden", True), ("pressure", False)])
+def test_a_layer_two_particles_thin_has_its_coulomb_friction(normal_stress, within):
+    # Launched at 1 m/s on 10 degrees, mu = 0.5 > tan 10 deg, a layer two particles deep (nu =
+    # 0.02 m^2/s: a plug) decelerates at g (mu cos - sin) = 3.13 m/s^2 and stops at 0.32 s.
+    # Its particles' pressure is nearly 0 (n < n0 at the free surface): with the weight
+    # standing on the bed as sigma_n the mean velocity follows the plug within 5 % of u0 at
+    # every 0.01 s to 0.25 s (measured 3.3 %), with the pressure it does not (12.2 %)
+    from debrismps.solver.schedules import TimeInterval
+    from debrismps.validation.common import example_case, simulation_for
+    case = example_case("voellmy_layer", {
+        "case": {"name": "thin_coulomb_layer"},
+        "geometry": {"depth": 0.01, "initial_velocity": 1.0},
+        "bed": {"law": "coulomb", "mu": 0.5, "normal_stress": normal_stress, "xi": None},
+        "gravity": {"slope_deg": 10.0}, "time": {"end_time": 0.25}})
+    sim = simulation_for(case, False)
+    samples = []
+    sim.add_callback("mean_velocity", lambda s: samples.append(
+        (s.time, s.state.velocity[s.state.kind == Kind.FLUID, 0].mean())), TimeInterval(0.01))
+    assert sim.run().status == "completed"
+    t, u = np.array(samples).T
+    theta = math.radians(10.0)
+    plug = np.maximum(1.0 - 9.81 * (0.5 * math.cos(theta) - math.sin(theta)) * t, 0.0)
+    assert len(t) == 26 and (np.abs(u - plug).max() <= 0.05) == within

@@ -356,6 +356,8 @@ class Bed(Section):
     law: Literal["voellmy", "coulomb"]
     mu: float = Field(ge=0)  # friction coefficient, -
     xi: float | None = Field(None, gt=0)  # turbulent friction coefficient, m/s^2 (Voellmy)
+    # sigma_n: the pressure continued to the bed, or at least the weight standing on it there
+    normal_stress: Literal["overburden", "pressure"] = "overburden"
 
     @model_validator(mode="after")
     def _xi_with_voellmy(self):

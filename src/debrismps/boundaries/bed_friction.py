@@ -10,7 +10,15 @@ of its nearest bed particle, (x_i - x_k) . n_k, is below 1.5 d0: the first parti
 which sits d0 above the bed's first layer and d0/2 above the bed surface, half-way between.
 
 * sigma_n is the particle's pressure floored at 0, continued hydrostatically the d0/2 (more
-  exactly s - d0/2) down to the bed surface: max(p, 0) + rho (-g . n)(s - d0/2).
+  exactly s - d0/2) down to the bed surface: max(p, 0) + rho (-g . n)(s - d0/2); with
+  with ``normal_stress = "overburden"`` (the default), in a flow one or two particles thin
+  (no fluid particle on i higher than THIN d0 above it) the weight of the fluid standing on
+  the bed there instead, rho (-g . n) (s - d0/2 + n_z (h + d0/2)), h the height of the highest
+  fluid particle on i (``operators.overburden``): such a flow has almost no pressure (n < n0
+  at a free surface), and without its weight slid on nearly without friction. Deeper, the
+  pressure stands: the larger of the two would take the weight whenever the first layer's
+  pressure dips as it bounces on the bed's lattice (docs/bed.md: the Voellmy layer's error
+  3.4 -> 9.0 %).
 * u_t = u - (u . n) n, the wall being at rest.
 * The stress acts on the layer as a force per mass tau_b / (rho d0): a particle stands for a
   column d0^2 in plan and d0 thick.
@@ -30,10 +38,13 @@ from numba import njit
 from ..case import CaseError
 from ..fastmath import FAST_MATH
 from ..kinds import Kind
+from ..operators.overburden import highest_fluid_above
 from ..operators.wall_rules import nearer_plane, slip_neighbours_from
 from ..step.declare import ParticlePass, PlugIn
 
 BAND = 1.5  # d0: the first fluid layer is on the bed (``nearest_bed_plane``)
+# d0: a particle with no fluid this far above it is in a flow one or two particles thin
+THIN = 1.5
 FACING = 1e-9  # n . up above this: the wall carries weight; a side wall's is 0
 
 
@@ -58,15 +69,19 @@ def bed_friction_at(neighbourhood, velocity, pressure, body_force, dt, bed_param
                     acceleration, i):
     """a_i -= the bed's friction on fluid particle i (the module docstring); returns (1 if i is
     on the bed else 0, the friction force on it, N). ``bed_parameters`` = (mu, 1/xi, g, rho,
-    d0)."""
+    d0, 1 to take at least the weight standing on the bed as sigma_n else 0)."""
     position, kind, normal, start, neighbours, _, period = neighbourhood
-    mu, inverse_xi, g, rho, d0 = bed_parameters
+    mu, inverse_xi, g, rho, d0, overburden = bed_parameters
     s, n0, n1, n2 = nearest_bed_plane(position, kind, normal, neighbours, start[i],
                                       start[i + 1], period, up, i)
     if not s < BAND * d0:
         return 0, 0.0
     weight_normal = g * (n0 * up[0] + n1 * up[1] + n2 * up[2])  # -g . n, per unit mass
-    sigma_n = max(pressure[i], 0.0) + rho * weight_normal * max(s - 0.5 * d0, 0.0)
+    below = max(s - 0.5 * d0, 0.0)  # from the centre down to the bed surface
+    sigma_n = max(pressure[i], 0.0) + rho * weight_normal * below
+    above = highest_fluid_above(neighbourhood, d0, i)
+    thin = overburden and above < THIN * d0
+    sigma_n = rho * weight_normal * (below + n2 * (above + 0.5 * d0)) if thin else sigma_n
     u0 = velocity[i, 0]
     u1 = velocity[i, 1]
     u2 = velocity[i, 2]
@@ -102,8 +117,9 @@ class BedFriction(PlugIn):
     passes = (BED_FRICTION,)
 
     def __init__(self, law: str, mu: float, xi: float, gravity: float, up, density: float,
-                 d0: float):
+                 d0: float, normal_stress: str = "overburden"):
         self.law = law
+        self.normal_stress = normal_stress
         self.mu = float(mu)
         self.xi = float(xi)
         self.gravity = float(gravity)
@@ -125,11 +141,12 @@ class BedFriction(PlugIn):
             raise CaseError(f'bed.law = "{bed.law}": this case has no free-slip wall facing '
                             f'up, no bed for the friction to act on')
         return cls(bed.law, bed.mu, bed.xi if bed.xi is not None else math.inf,
-                   case.gravity.magnitude, up, case.bulk_density(), case.particles.d0)
+                   case.gravity.magnitude, up, case.bulk_density(), case.particles.d0,
+                   bed.normal_stress)
 
     def constants(self, kernel, domain, cutoff: float) -> dict:
         return {"bed_parameters": (self.mu, 1.0 / self.xi, self.gravity, self.density,
-                                   self.d0),
+                                   self.d0, float(self.normal_stress == "overburden")),
                 "up": self.up}
 
     def after_step(self, results: dict) -> None:
@@ -139,5 +156,6 @@ class BedFriction(PlugIn):
     def report(self) -> dict:
         return {"law": self.law, "mu": self.mu,
                 "xi": None if math.isinf(self.xi) else self.xi,
+                "normal_stress": self.normal_stress,
                 "particles_on_bed_last_step": self.on_bed,
                 "bed_force_last_step_N": self.force}
