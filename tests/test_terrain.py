@@ -301,3 +301,71 @@ def test_fluid_past_an_edge_is_retired_and_counted_by_edge(tmp_path):
     assert volumes["east"] > 10 and volumes["west"] == volumes["south"] == volumes["north"] == 0
     assert particles["fluid"] + sum(volumes.values()) == released
     assert particles["outflow"] == sum(volumes.values())
+
+
+def write_vector(path, shapes, crs, driver="GeoJSON"):
+    import pyogrio
+    import shapely
+    pyogrio.raw.write(path, shapely.to_wkb(shapes), field_data=[], fields=[], crs=crs,
+                      driver=driver, geometry_type="Unknown")
+    return path
+
+
+def test_release_from_a_file_in_another_crs_is_the_same_release(tmp_path):
+    # The rectangle of the fall-line test written as a GeoJSON polygon in longitude and
+    # latitude (EPSG:4326) and as a shapefile in the DEM's UTM: each read back in the DEM's
+    # CRS, the same fluid particles as the corners written in the case (the corners carried
+    # there and back to 1e-6 m, the lattice's points 0.25 m from every edge)
+    import shapely
+    from pyproj import Transformer
+    dem = write_geotiff(tmp_path / "plane.tif", plane_grid(16, 12, 2.0), 2.0)
+    corners = [[EAST + 6, NORTH - 18], [EAST + 14, NORTH - 18], [EAST + 14, NORTH - 10],
+               [EAST + 6, NORTH - 10]]
+    to_lonlat = Transformer.from_crs(CRS, "EPSG:4326", always_xy=True)
+    lonlat = [to_lonlat.transform(x, y) for x, y in corners]
+    files = [write_vector(tmp_path / "release.geojson", np.array([shapely.Polygon(lonlat)]),
+                          "EPSG:4326"),
+             write_vector(tmp_path / "release.shp", np.array([shapely.Polygon(corners)]), CRS,
+                          driver="ESRI Shapefile")]
+
+    def fluid_of(release):
+        case = parse_case({"case": {"name": "from_file"},
+                           "geometry": {"type": "terrain", "dem": str(dem), "headroom": 3.0,
+                                        "release": [{**release, "depth": 2.0}]},
+                           "particles": {"d0": 0.5}, "time": {"end_time": 0.01}})
+        state = build(case)[0]
+        return case, {tuple(p) for p in np.round(state.position[state.kind == Kind.FLUID], 9)}
+
+    _, expected = fluid_of({"polygon": corners})
+    for path in files:
+        case, fluid = fluid_of({"file": str(path)})
+        assert fluid == expected and len(fluid) > 100
+        (release,) = case.terrain_releases()
+        local = shapely.Polygon(np.array(corners) - case.terrain_dem().origin[:2])
+        assert release.polygon.hausdorff_distance(local) < 1e-6
+
+
+def test_release_files_refused_with_their_reason(tmp_path):
+    import shapely
+    dem = write_geotiff(tmp_path / "plane.tif", plane_grid(16, 12, 2.0), 2.0)
+    point = write_vector(tmp_path / "point.geojson", np.array([shapely.Point(EAST, NORTH)]),
+                         CRS)
+    two = write_vector(tmp_path / "two.geojson", np.array([shapely.MultiPolygon([
+        shapely.box(EAST + 2, NORTH - 8, EAST + 6, NORTH - 4),
+        shapely.box(EAST + 20, NORTH - 8, EAST + 24, NORTH - 4)])]), CRS)
+    text = tmp_path / "notes.geojson"
+    text.write_text("no polygons here")
+    base = {"type": "terrain", "dem": str(dem), "headroom": 3.0}
+    for release, message in (({"file": str(point)}, "a release area is a polygon"),
+                             ({"file": str(text)}, "cannot be read as vector data"),
+                             ({"polygon": [[0, 0], [1, 0], [1, 1]], "file": str(two)},
+                              "exactly one of polygon"),
+                             ({"polygon": [[0, 0], [1, 0], [1, 1]], "layer": "x"}, "layer")):
+        with pytest.raises(CaseError, match=message):
+            parse_case({"geometry": {**base, "release": [{**release, "depth": 1.0}]},
+                        "particles": {"d0": 0.5}, "time": {"end_time": 0.01}})
+    case = parse_case({"geometry": {**base, "release": [{"file": str(two), "depth": 1.0}]},
+                       "particles": {"d0": 0.5}, "time": {"end_time": 0.01}})
+    assert len(case.terrain_releases()) == 2  # a multipolygon's parts, each a release area
+    from debrismps.case import data_files
+    assert "geometry.release[0].file" in data_files(case.model_dump())

@@ -285,14 +285,25 @@ class WallsGeometry(Section):
 
 
 class ReleaseArea(Section):
-    """Fluid at t = 0 over the ground inside a polygon, to a depth measured vertically."""
+    """Fluid at t = 0 over the ground inside a polygon, to a depth measured vertically: the
+    polygon's corners, or the polygons of a vector file (``io.release_areas``)."""
 
-    polygon: tuple[tuple[float, float], ...]  # its corners (x, y) in the DEM's coordinates, m
+    polygon: tuple[tuple[float, float], ...] | None = None  # corners (x, y), DEM's CRS, m
+    file: str | None = None  # GeoJSON, shapefile, GeoPackage: relative to the case file
+    layer: str | None = None  # the file's layer (default its first)
     depth: Positive  # of the fluid over the ground, measured vertically, m
 
     @model_validator(mode="after")
     def _a_polygon(self):
         import shapely
+        if (self.polygon is None) == (self.file is None):
+            raise ValueError("give exactly one of polygon (its corners) or file (a GeoJSON "
+                             "file, a shapefile or a GeoPackage of polygons)")
+        if self.layer is not None and self.file is None:
+            raise ValueError("layer names a layer of a release file; give file, or leave "
+                             "layer out")
+        if self.polygon is None:
+            return self
         if len(self.polygon) < 3:
             raise ValueError(f"polygon = {[list(p) for p in self.polygon]} has "
                              f"{len(self.polygon)} corners; a release area needs at least 3")
@@ -491,6 +502,7 @@ class Case(Section):
     measurements: Measurements = Measurements()
     _hydrograph: Any = PrivateAttr(None)  # the inflow's, read once when the case is checked
     _dem: Any = PrivateAttr(None)  # a terrain's, read once when the case is checked
+    _releases: Any = PrivateAttr(None)  # and its release areas
 
     @model_validator(mode="after")
     def _wall_forces_on_the_cpu(self):
@@ -597,8 +609,9 @@ class Case(Section):
             raise ValueError('numerics.wall_model = "surface" takes planes, bowls and boxes; a '
                              'terrain\'s wall is its wall particles (docs/terrain.md): give '
                              'wall_model = "particles"')
-        from .geometry.terrain import Release  # the geometry package reads cases
+        from .geometry.terrain import releases_of  # the geometry package reads cases
         from .io.dem import DemError, read_dem
+        from .io.release_areas import ReleaseFileError
         d0 = self.particles.d0
         try:
             dem = read_dem(g.dem, g.crop, d0)
@@ -609,16 +622,28 @@ class Case(Section):
             raise ValueError(f"geometry.dem: the terrain is {width:.6g} by {length:.6g} m, less "
                              f"than two particles across at d0 = {d0} m")
         west, south = dem.origin[:2]
+        releases = []
         for k, area in enumerate(g.release):
-            release = Release.of(area, dem)
-            lo_x, lo_y, hi_x, hi_y = release.polygon.bounds
-            if hi_x <= 0.0 or hi_y <= 0.0 or lo_x >= width or lo_y >= length:
-                raise ValueError(f"geometry.release[{k}]: its polygon lies outside the terrain, "
-                                 f"which covers x {west:.6g} to {west + width:.6g}, y "
-                                 f"{south:.6g} to {south + length:.6g} in the DEM's "
-                                 f"coordinates")
+            try:
+                found = releases_of(area, dem)
+            except ReleaseFileError as error:
+                raise ValueError(f"geometry.release[{k}].file: {error}") from None
+            for release in found:
+                lo_x, lo_y, hi_x, hi_y = release.polygon.bounds
+                if hi_x <= 0.0 or hi_y <= 0.0 or lo_x >= width or lo_y >= length:
+                    raise ValueError(f"geometry.release[{k}]: a polygon lies outside the "
+                                     f"terrain, which covers x {west:.6g} to "
+                                     f"{west + width:.6g}, y {south:.6g} to "
+                                     f"{south + length:.6g} in the DEM's coordinates")
+            releases += found
         self._dem = dem
+        self._releases = releases
         return self
+
+    def terrain_releases(self) -> list:
+        """A terrain's release areas (``geometry.terrain.Release``, local coordinates), one
+        per polygon, as the case's check read them."""
+        return self._releases
 
     @model_validator(mode="after")
     def _maps_of_a_terrain(self):
@@ -819,22 +844,38 @@ def parse_case(raw: dict, source: str = "case") -> Case:
     return case
 
 
-# (section, key) of the values that name a data file, relative to the case file: resolved
-# when a case is loaded, copied with it by ``debrismps examples copy``, and part of the case's
-# identity by their content (``data_files``).
-FILE_KEYS = (("inflow", "hydrograph"), ("geometry", "dem"))
+# The values that name a data file, relative to the case file: (section, key), or (section,
+# array, key) for the key of each table of an array of tables. Resolved when a case is
+# loaded, copied with it by ``debrismps examples copy``, and part of the case's identity by
+# their content (``data_files``).
+FILE_KEYS = (("inflow", "hydrograph"), ("geometry", "dem"), ("geometry", "release", "file"))
+
+
+def file_values(table: dict) -> list[tuple[str, dict, str]]:
+    """(dotted key, the table that holds it, key) of each data file a case table (raw, or a
+    case's ``model_dump``) names."""
+    found = []
+    for section, *inner in FILE_KEYS:
+        values = table.get(section)
+        if not isinstance(values, dict):
+            continue
+        if len(inner) == 1:
+            holders = [(f"{section}.{inner[0]}", values)]
+        else:
+            items = values.get(inner[0])
+            items = items if isinstance(items, (list, tuple)) else ()
+            holders = [(f"{section}.{inner[0]}[{k}].{inner[1]}", item)
+                       for k, item in enumerate(items)]
+        found += [(dotted, holder, inner[-1]) for dotted, holder in holders
+                  if isinstance(holder, dict) and isinstance(holder.get(inner[-1]), str)]
+    return found
 
 
 def data_files(table: dict) -> dict[str, dict[str, str]]:
     """The data files a case table (raw, or a case's ``model_dump``) names, by dotted key:
     each one's path and the SHA-256 of its content ("missing" where it cannot be read)."""
-    found = {}
-    for section, key in FILE_KEYS:
-        values = table.get(section)
-        path = values.get(key) if isinstance(values, dict) else None
-        if isinstance(path, str):
-            found[f"{section}.{key}"] = {"path": path, "sha256": file_digest(Path(path))}
-    return found
+    return {dotted: {"path": holder[key], "sha256": file_digest(Path(holder[key]))}
+            for dotted, holder, key in file_values(table)}
 
 
 def file_digest(path: Path) -> str:
@@ -873,14 +914,12 @@ def read_case_table(path: str | os.PathLike, overrides: dict[str, Any] | None = 
     for dotted, value in (overrides or {}).items():
         if value is not None:
             set_override(raw, dotted, value)
-    for section, key in FILE_KEYS:
-        table = raw.get(section)
-        if isinstance(table, dict) and isinstance(table.get(key), str):
-            try:
-                table[key] = str((path.parent / table[key]).resolve())
-            except (OSError, ValueError) as error:  # a NUL byte, a loop of links
-                raise CaseError(f"case file {str(path)!r}: {section}.{key} = {table[key]!r} is "
-                                f"not a path: {error}") from None
+    for dotted, table, key in file_values(raw):
+        try:
+            table[key] = str((path.parent / table[key]).resolve())
+        except (OSError, ValueError) as error:  # a NUL byte, a loop of links
+            raise CaseError(f"case file {str(path)!r}: {dotted} = {table[key]!r} is not a "
+                            f"path: {error}") from None
     return raw
 
 
@@ -904,9 +943,8 @@ def estimate_particles(case: Case) -> float:
         return float(np.rint(cubic_metres / d0 / d0 / d0))
 
     if g.type == "terrain":
-        from .geometry.terrain import Release, estimate_terrain_particles
-        dem = case.terrain_dem()
-        return estimate_terrain_particles(dem, [Release.of(r, dem) for r in g.release], d0,
+        from .geometry.terrain import estimate_terrain_particles
+        return estimate_terrain_particles(case.terrain_dem(), case.terrain_releases(), d0,
                                           g.headroom)
     if g.type == "walls":
         from .geometry.walls import estimate_particles as walls_estimate

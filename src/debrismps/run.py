@@ -26,7 +26,6 @@ from .io.maps import MapsOutput
 from .io.ownership import accept_any, claim, empty_only
 from .analysis.hazard_maps import HazardMaps, MapGrid
 from .analysis.wall_loads import WallLoads, surface_pressure
-from .geometry.terrain import Release
 from .io.outputs import (Gauges, PlanViews, Profiles, Snapshots, TimeSeries, WallForces,
                          boundary_reports)
 from .progress import ProgressDisplay
@@ -79,8 +78,7 @@ def terrain_maps(case: Case, out: Path, schedule, resumed_at: float | None) -> M
     d0 = case.particles.d0
     threshold = case.output.map_threshold or 2.0 * d0 ** 3 / (grid.cell_x * grid.cell_y)
     maps = HazardMaps(grid, d0, case.bulk_density(), threshold)
-    releases = [Release.of(r, dem) for r in case.geometry.release]
-    return MapsOutput(out / "maps", schedule, maps, dem, releases, resumed_at)
+    return MapsOutput(out / "maps", schedule, maps, dem, case.terrain_releases(), resumed_at)
 
 
 def observe_walls(case: Case, stepper) -> None:

@@ -11,7 +11,7 @@ import shutil
 import tomllib
 from pathlib import Path
 
-from .case import FILE_KEYS, CaseError
+from .case import CaseError, file_values
 
 EXAMPLES_DIR = Path(__file__).with_name("examples")
 
@@ -30,9 +30,7 @@ def description(name: str) -> str:
 
 def data_files(name: str) -> list[str]:
     """The data files of an example, as written in it: paths relative to the case file."""
-    raw = _raw(name)
-    return [raw[section][key] for section, key in FILE_KEYS
-            if isinstance(raw.get(section, {}).get(key), str)]
+    return [holder[key] for _, holder, key in file_values(_raw(name))]
 
 
 def _unknown(names: list[str]) -> CaseError:

@@ -13,7 +13,7 @@ from .flume import FLUME_WALLS, build_flume
 from .lattice import lattice_counts
 from .shapes import HalfSpace
 from .tank import TANK_WALLS, build_tank
-from .terrain import TERRAIN_WALLS, Release, build_terrain, terrain_shape
+from .terrain import TERRAIN_WALLS, build_terrain, terrain_shape
 from .walls import build_walls
 
 
@@ -34,9 +34,8 @@ def build(case: Case) -> tuple[ParticleState, Domain]:
         _check_walls_built(case, state)
         return state, domain
     if g.type == "terrain":
-        dem = case.terrain_dem()
-        releases = [Release.of(r, dem) for r in g.release]
-        state, domain = build_terrain(dem, releases, g.wall, d0, g.headroom)
+        releases = case.terrain_releases()
+        state, domain = build_terrain(case.terrain_dem(), releases, g.wall, d0, g.headroom)
         _check_releases_filled(case, state, releases)
         return state, domain
     if g.type == "slope_layer":
@@ -71,7 +70,7 @@ def _check_releases_filled(case: Case, state: ParticleState, releases) -> None:
     fluid = state.position[state.kind == Kind.FLUID]
     for k, release in enumerate(releases):
         if not np.any(release.contains(fluid[:, 0], fluid[:, 1])):
-            raise CaseError(f"geometry.release[{k}]: no fluid particle: the polygon lies over "
+            raise CaseError(f"release area {k}: no fluid particle: the polygon lies over "
                             f"no ground of the DEM, or is thinner than a particle, or its "
                             f"depth {release.depth} m is less than one at d0 = "
                             f"{case.particles.d0} m")

@@ -37,16 +37,21 @@ class Release:
     polygon: object
     depth: float
 
-    @classmethod
-    def of(cls, area, dem) -> "Release":
-        """The case's ``ReleaseArea`` (corners in the DEM's coordinates) in ``dem``'s local
-        ones."""
-        import shapely
-        return cls(shapely.Polygon(dem.to_local(area.polygon)), area.depth)
-
     def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         import shapely
         return shapely.contains_xy(self.polygon, x, y)
+
+
+def releases_of(area, dem) -> list[Release]:
+    """The case's ``ReleaseArea`` in ``dem``'s local coordinates: its polygon, or each polygon
+    of its file (``io.release_areas``, in the DEM's CRS)."""
+    import shapely
+    if area.polygon is not None:
+        polygons = [shapely.Polygon(area.polygon)]
+    else:
+        from ..io.release_areas import read_release_polygons
+        polygons = read_release_polygons(area.file, area.layer, dem.crs)
+    return [Release(shapely.transform(p, dem.to_local), area.depth) for p in polygons]
 
 
 def terrain_shape(dem) -> HeightField:
