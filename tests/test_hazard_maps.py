@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from debrismps.analysis.hazard_maps import HazardMaps, MapGrid
+from debrismps.geometry import build
+from debrismps.kinds import Kind
 
 
 def column(x, y, n, d0, z0=0.0):
@@ -114,6 +116,22 @@ def test_a_terrain_run_writes_its_maps(tmp_path):
     assert maps["peak_depth_m"] == pytest.approx(2.0, abs=0.0625 + 1e-9)
     assert maps["runout"] is not None and maps["threshold_m"] == pytest.approx(0.0625)
     assert (tmp_path / "run" / "maps.png").exists()
+    # each map on the DEM's own grid here (cells of 2 m from its corner), and the deposit's
+    # volume the fluid's left in the box, to round-off; with what left by the edges, the
+    # release's
+    from affine import Affine
+    from test_terrain import EAST, NORTH
+    for file in maps["files"].values():
+        with rasterio.open(directory / file) as src:
+            assert src.transform == Affine(2.0, 0.0, EAST, 0.0, -2.0, NORTH)
+    with rasterio.open(directory / maps["files"]["deposit_depth"]) as src:
+        deposit = float(src.read(1).astype(np.float64).sum()) * 4.0
+    left = summary["particles"]["fluid"] * 0.125
+    assert deposit == pytest.approx(left, rel=1e-6)
+    out = sum(summary["particles"][f"volume_out_{e}_m3"] for e in ("west", "east", "south",
+                                                                      "north"))
+    assert left + out == pytest.approx(
+        np.count_nonzero(build(case)[0].kind == Kind.FLUID) * 0.125)
 
 
 def test_map_settings_need_a_terrain():

@@ -85,3 +85,13 @@ def test_run_stopped_inside_a_step_keeps_its_results(tmp_path, monkeypatch):
     rows = (tmp_path / "out" / "timeseries.csv").read_text().splitlines()
     assert len(rows) > 5  # the header and a row each 0.002 s up to t ≈ 0.014 s
     assert not (tmp_path / "out" / "checkpoints" / "checkpoint_0000000149.npz").exists()
+
+
+@pytest.mark.parametrize("x_span, z_span, stretch", [(2.0, 0.1, 5), (360.0, 100.0, 1),
+                                                      (10.0, 0.01, 500), (1.0, 0.25, 1),
+                                                      (1.0, 0.125, 2)])
+def test_side_views_state_their_vertical_exaggeration(x_span, z_span, stretch):
+    # at least a quarter as high as long, by 1, 2 or 5 times a power of ten
+    from debrismps.plots import vertical_exaggeration
+    assert vertical_exaggeration(x_span, z_span) == stretch
+    assert stretch * z_span >= 0.25 * x_span or stretch == 1

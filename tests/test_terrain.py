@@ -369,3 +369,39 @@ def test_release_files_refused_with_their_reason(tmp_path):
     assert len(case.terrain_releases()) == 2  # a multipolygon's parts, each a release area
     from debrismps.case import data_files
     assert "geometry.release[0].file" in data_files(case.model_dump())
+
+
+def test_dems_not_in_metres_and_releases_over_holes_are_refused(tmp_path):
+    import rasterio
+    from affine import Affine
+    z = plane_grid(16, 12, 2.0)
+
+    def written(name, crs, west, north, cell, values=z):
+        path = tmp_path / name
+        with rasterio.open(path, "w", driver="GTiff", height=values.shape[0],
+                           width=values.shape[1], count=1, dtype="float64", crs=crs,
+                           transform=Affine(cell, 0.0, west, 0.0, -cell, north),
+                           nodata=-9999.0) as dst:
+            dst.write(values, 1)
+        return path
+
+    degrees = written("lonlat.tif", "EPSG:4326", 139.7, 35.7, 1e-4)
+    with pytest.raises(DemError, match="in degrees; the solver needs metres"):
+        read_dem(degrees)
+    mislabelled = written("mislabelled.tif", "EPSG:4326", EAST, NORTH, 2.0)
+    with pytest.raises(DemError, match="it holds metres"):
+        read_dem(mislabelled)
+    feet = written("feet.tif", "EPSG:2229", 6_400_000.0, 1_900_000.0, 2.0)
+    with pytest.raises(DemError, match="US survey foot"):
+        read_dem(feet)
+    holed = z.copy()
+    holed[5, 5] = -9999.0  # row 5 from the north: y from 12 to 14 m, x from 10 to 12 m
+    path = written("holed.tif", CRS, EAST, NORTH, 2.0, holed)
+    with pytest.raises(CaseError, match=r"geometry.release\[0\]: \d+ of the \d+ particle "
+                                        r"columns inside it lie over cells of the DEM without"):
+        parse_case({
+            "geometry": {"type": "terrain", "dem": str(path), "headroom": 3.0,
+                         "release": [{"polygon": [[EAST + 6, NORTH - 14], [EAST + 14, NORTH - 14],
+                                                  [EAST + 14, NORTH - 8], [EAST + 6, NORTH - 8]],
+                                      "depth": 1.0}]},
+            "particles": {"d0": 0.5}, "time": {"end_time": 0.1}})

@@ -609,7 +609,7 @@ class Case(Section):
             raise ValueError('numerics.wall_model = "surface" takes planes, bowls and boxes; a '
                              'terrain\'s wall is its wall particles (docs/terrain.md): give '
                              'wall_model = "particles"')
-        from .geometry.terrain import releases_of  # the geometry package reads cases
+        from .geometry.terrain import columns_without_ground, releases_of  # reads cases
         from .io.dem import DemError, read_dem
         from .io.release_areas import ReleaseFileError
         d0 = self.particles.d0
@@ -629,6 +629,12 @@ class Case(Section):
             except ReleaseFileError as error:
                 raise ValueError(f"geometry.release[{k}].file: {error}") from None
             for release in found:
+                holes, columns = columns_without_ground(release, dem, d0)
+                if holes:
+                    raise ValueError(f"geometry.release[{k}]: {holes} of the {columns} "
+                                     f"particle columns inside it lie over cells of the DEM "
+                                     f"without data (nodata): the release would fall through; "
+                                     f"fill the DEM there, or move the polygon")
                 lo_x, lo_y, hi_x, hi_y = release.polygon.bounds
                 if hi_x <= 0.0 or hi_y <= 0.0 or lo_x >= width or lo_y >= length:
                     raise ValueError(f"geometry.release[{k}]: a polygon lies outside the "

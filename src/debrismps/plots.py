@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -162,10 +163,23 @@ def plot_timeseries(csv_path: Path, png_path: Path) -> Path:
     return png_path
 
 
+def vertical_exaggeration(x_span: float, z_span: float) -> int:
+    """How much to stretch z so that a view x_span long is at least a quarter as high: 1, 2 or
+    5 times a power of ten, never below 1 (a flume 2 m long and 0.1 m deep: 5)."""
+    wanted = 0.25 * x_span / max(z_span, 1e-300)
+    if not wanted > 1.0:
+        return 1
+    power = 10 ** math.floor(math.log10(wanted))
+    return next(k * power for k in (1, 2, 5, 10) if k * power >= wanted)
+
+
 def plot_side_view(paths: list[Path], png_path: Path) -> Path:
-    """x-z view of fluid particles coloured by speed, walls in grey, one panel per snapshot."""
+    """x-z view of fluid particles coloured by speed, walls in grey, one panel per snapshot,
+    z stretched by the ``vertical_exaggeration`` the title states."""
     frames = [read_snapshot(p) for p in paths]
     vmax = max(float(np.max(f["speed"][f["kind"] == Kind.FLUID], initial=0.0)) for f in frames)
+    every = np.concatenate([f["position"] for f in frames])
+    stretch = vertical_exaggeration(float(np.ptp(every[:, 0])), float(np.ptp(every[:, 2])))
     fig, axes = plt.subplots(1, len(frames), figsize=(6 * len(frames), 3.6),
                              constrained_layout=True, squeeze=False)
     for ax, frame, path in zip(axes[0], frames, paths):
@@ -174,10 +188,11 @@ def plot_side_view(paths: list[Path], png_path: Path) -> Path:
         ax.scatter(frame["position"][walls, 0], frame["position"][walls, 2], s=2, c="0.75")
         sc = ax.scatter(frame["position"][fluid, 0], frame["position"][fluid, 2], s=3,
                         c=frame["speed"][fluid], cmap="viridis", vmin=0, vmax=max(vmax, 1e-9))
-        ax.set_aspect("equal")
+        ax.set_aspect(stretch)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("z [m]")
-        ax.set_title(path.stem)
+        ax.set_title(path.stem + (f", vertical exaggeration {stretch}:1" if stretch > 1
+                                  else ", true scale"))
     fig.colorbar(sc, ax=axes[0].tolist(), label="speed [m/s]")
     fig.savefig(png_path, dpi=120)
     plt.close(fig)

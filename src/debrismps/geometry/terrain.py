@@ -54,6 +54,18 @@ def releases_of(area, dem) -> list[Release]:
     return [Release(shapely.transform(p, dem.to_local), area.depth) for p in polygons]
 
 
+def columns_without_ground(release: Release, dem, d0: float) -> tuple[int, int]:
+    """(how many of the lattice's columns inside ``release`` have no ground under them, how
+    many columns it holds): a release over cells of the DEM without data."""
+    west, south, east, north = release.polygon.bounds
+    x = (np.arange(math.floor(west / d0), math.ceil(east / d0)) + 0.5) * d0
+    y = (np.arange(math.floor(south / d0), math.ceil(north / d0)) + 0.5) * d0
+    cx, cy = (g.ravel() for g in np.meshgrid(x, y))
+    inside = release.contains(cx, cy)
+    h = terrain_shape(dem).ground(cx[inside], cy[inside])[0]
+    return int(np.count_nonzero(~np.isfinite(h))), int(inside.sum())
+
+
 def terrain_shape(dem) -> HeightField:
     return HeightField(dem.elevation, dem.x0, dem.y0, dem.dx, dem.dy)
 

@@ -46,6 +46,29 @@ class Dem:
         return np.asarray(xy, dtype=np.float64) - np.asarray(self.origin[:2])
 
 
+def _check_metres(path: Path, source) -> None:
+    """A DEM's coordinates must be metres: a CRS in degrees, or in another unit, is refused,
+    and one that declares degrees over coordinates no longitude or latitude reaches says it
+    holds metres. A DEM without a CRS is taken to be in metres."""
+    crs = source.crs
+    if crs is None:
+        return
+    west, south, east, north = source.bounds
+    if crs.is_geographic:
+        if max(abs(west), abs(east)) > 180.0 or max(abs(south), abs(north)) > 90.0:
+            raise DemError(f"DEM {str(path)!r} declares {crs.to_string()}, in degrees, but its "
+                           f"coordinates reach x {west:.6g} to {east:.6g}, y {south:.6g} to "
+                           f"{north:.6g}: it holds metres; give it its projected CRS "
+                           f"(gdal_edit.py -a_srs)")
+        raise DemError(f"DEM {str(path)!r} is in {crs.to_string()}, in degrees; the solver "
+                       f"needs metres: reproject it to a projected CRS (gdalwarp -t_srs, e.g. "
+                       f"the UTM zone of the site)")
+    unit, factor = crs.linear_units, crs.linear_units_factor[1]
+    if abs(factor - 1.0) > 1e-12:
+        raise DemError(f"DEM {str(path)!r} is in {crs.to_string()}, whose unit is {unit} "
+                       f"({factor} m); the solver needs metres: reproject it (gdalwarp)")
+
+
 def read_dem(path: str | Path, crop=None, d0: float | None = None) -> Dem:
     """The DEM in ``path``, cut to ``crop`` = (west, south, east, north) in its CRS (to whole
     cells: those whose centre lies inside), averaged onto cells no finer than ``d0``."""
@@ -60,6 +83,7 @@ def read_dem(path: str | Path, crop=None, d0: float | None = None) -> Dem:
         raise DemError(f"DEM {str(path)!r} cannot be read as a raster (a GeoTIFF or an ESRI "
                        f"ASCII grid): {error}") from None
     with source:
+        _check_metres(path, source)
         t = source.transform
         if t.b != 0.0 or t.d != 0.0 or t.a <= 0.0 or t.e >= 0.0:
             raise DemError(f"DEM {str(path)!r}: its grid is rotated or not north-up (transform "
