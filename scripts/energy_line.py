@@ -1,6 +1,6 @@
 """The energy-line check of the terrain (docs/terrain.md, "The energy line"): the synthetic
-torrent's release with a Coulomb bed (mu = 0.3), a nearly inviscid bulk (water's viscosity)
-and no other loss. The centre of mass should stop where the line of slope mu from its start
+torrent's release, its fan 600 m longer and the DEM uncropped, with a Coulomb bed (mu = 0.3), a nearly inviscid
+bulk (water's viscosity by default) and no other loss. The centre of mass should stop where the line of slope mu from its start
 meets its path: z_0 - z = mu L, L the distance travelled in plan. Prints the centre of mass
 over time, where it stopped, and the energy line's prediction along the path it took.
 
@@ -10,7 +10,9 @@ over time, where it stopped, and the energy line's prediction along the path it 
 import argparse
 import json
 import math
+import sys
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -27,12 +29,22 @@ def main() -> None:
     parser.add_argument("out", nargs="?", default="energy_line.json")
     parser.add_argument("--d0", type=float, default=1.0)
     parser.add_argument("--end-time", type=float, default=90.0)
+    parser.add_argument("--viscosity", type=float, default=1.0e-6)  # m^2/s
+    parser.add_argument("--sound-speed", type=float, default=130.0)  # m/s
     args = parser.parse_args()
     path = resources.files("debrismps").joinpath("examples", "terrain_torrent.toml")
     with resources.as_file(path) as file:
         raw = read_case_table(file, {"particles.d0": args.d0, "time.end_time": args.end_time,
                                      "case.name": "energy_line",
-                                     "rheology.kinematic_viscosity": 1.0e-6})
+                                     "rheology.kinematic_viscosity": args.viscosity,
+                                     "numerics.sound_speed": args.sound_speed})
+    # the torrent with a fan 600 m longer, so that the mass stays on it
+    sys.path.insert(0, str(Path(__file__).parent))
+    from make_torrent_dem import COLUMNS, write
+    dem = Path(args.out).with_suffix(".tif")
+    write(dem, columns=COLUMNS + 300)
+    raw["geometry"]["dem"] = str(dem.resolve())
+    del raw["geometry"]["crop"]  # the whole width: the mass spreads on the fan
     raw["bed"] = {"law": "coulomb", "mu": MU}
     case = parse_case(raw)
     sim = simulation_for(case, True)
@@ -50,7 +62,7 @@ def main() -> None:
     # where the line of slope mu from the start meets the path: z0 - z(L) = mu L
     excess = (z[0] - z) - MU * path_length
     crossing = int(np.argmax(excess < 0)) if np.any(excess[1:] < 0) else None
-    result = {"status": outcome.status, "mu": MU, "d0": args.d0,
+    result = {"status": outcome.status, "message": outcome.message, "mu": MU, "d0": args.d0,
               "start": track[0, 2:].tolist(), "end": track[-1, 2:].tolist(),
               "travelled_in_plan_m": float(path_length[-1]),
               "drop_m": float(z[0] - z[-1]),

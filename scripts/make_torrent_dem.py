@@ -49,14 +49,15 @@ def elevation(x, y):
     return thalweg(x) + banks - cone
 
 
-def write(path: Path) -> None:
+def write(path: Path, columns: int = COLUMNS) -> None:
+    """The DEM, ``columns`` cells from west to east (the fan longer for more)."""
     import rasterio
     from affine import Affine
-    x = (np.arange(COLUMNS) + 0.5) * CELL
+    x = (np.arange(columns) + 0.5) * CELL
     y = (ROWS - 0.5 - np.arange(ROWS)) * CELL  # rows from the north, as a raster holds them
     z = elevation(x[None, :], y[:, None]).astype(np.float32)
     transform = Affine(CELL, 0.0, WEST, 0.0, -CELL, SOUTH + ROWS * CELL)
-    with rasterio.open(path, "w", driver="GTiff", width=COLUMNS, height=ROWS, count=1,
+    with rasterio.open(path, "w", driver="GTiff", width=columns, height=ROWS, count=1,
                        dtype="float32", crs="EPSG:32654", transform=transform, nodata=-9999.0,
                        compress="deflate", predictor=3) as dst:
         dst.write(z, 1)

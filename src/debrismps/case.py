@@ -653,7 +653,8 @@ class Case(Section):
 
     @model_validator(mode="after")
     def _maps_of_a_terrain(self):
-        given = sorted({"map_interval", "map_cell", "map_threshold"} & self.output.model_fields_set)
+        given = [k for k in ("map_interval", "map_cell", "map_threshold")
+                 if getattr(self.output, k) is not None]
         if given and self.geometry.type != "terrain":
             raise ValueError(f"output.{given[0]}: hazard maps are drawn over a terrain, and "
                              f'geometry.type = "{self.geometry.type}" has none; leave it out')
