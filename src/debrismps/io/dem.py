@@ -33,7 +33,6 @@ class Dem:
     dy: float
     origin: tuple[float, float, float]  # the local origin in the DEM's CRS, m
     crs: str | None  # the CRS as WKT, None where the file has none
-    cell_size_read: tuple[float, float]  # the file's cell sizes, before coarsening, m
 
     @property
     def extent(self) -> tuple[float, float]:
@@ -118,4 +117,4 @@ def read_dem(path: str | Path, crop=None, d0: float | None = None) -> Dem:
     dy = height * -t.e / cells[1]
     z0 = math.floor(np.nanmin(elevation))
     origin = (left, top - height * -t.e, float(z0))
-    return Dem(elevation - z0, 0.5 * dx, 0.5 * dy, dx, dy, origin, crs, (t.a, -t.e))
+    return Dem(elevation - z0, 0.5 * dx, 0.5 * dy, dx, dy, origin, crs)
