@@ -69,7 +69,7 @@ def bed_friction_at(neighbourhood, velocity, pressure, body_force, dt, bed_param
                     acceleration, i):
     """a_i -= the bed's friction on fluid particle i (the module docstring); returns (1 if i is
     on the bed else 0, the friction force on it, N). ``bed_parameters`` = (mu, 1/xi, g, rho,
-    d0, 1 to take at least the weight standing on the bed as sigma_n else 0)."""
+    d0, 1 to take the weight standing on the bed as sigma_n in a thin flow else 0)."""
     position, kind, normal, start, neighbours, _, period = neighbourhood
     mu, inverse_xi, g, rho, d0, overburden = bed_parameters
     s, n0, n1, n2 = nearest_bed_plane(position, kind, normal, neighbours, start[i],
@@ -79,8 +79,9 @@ def bed_friction_at(neighbourhood, velocity, pressure, body_force, dt, bed_param
     weight_normal = g * (n0 * up[0] + n1 * up[1] + n2 * up[2])  # -g . n, per unit mass
     below = max(s - 0.5 * d0, 0.0)  # from the centre down to the bed surface
     sigma_n = max(pressure[i], 0.0) + rho * weight_normal * below
-    above = highest_fluid_above(neighbourhood, d0, i)
-    thin = overburden and above < THIN * d0
+    # the column is scanned only where the weight is asked for
+    above = highest_fluid_above(neighbourhood, d0, i) if overburden else math.inf
+    thin = above < THIN * d0
     sigma_n = rho * weight_normal * (below + n2 * (above + 0.5 * d0)) if thin else sigma_n
     u0 = velocity[i, 0]
     u1 = velocity[i, 1]

@@ -76,9 +76,9 @@ class MapsOutput:
     def report(self) -> dict:
         """What the summary says of the maps: the files, the grid, the threshold, the
         runout (in the DEM's coordinates) and the peaks."""
-        from ..geometry.shapes import HeightField
+        from ..geometry.terrain import terrain_shape
         d = self.dem
-        ground = HeightField(d.elevation, d.x0, d.y0, d.dx, d.dy)
+        ground = terrain_shape(d)
         runout = self.maps.runout(lambda x, y: ground.ground(x, y)[0], self.releases)
         if runout is not None:
             x, y = runout.pop("point_local_m")
