@@ -567,3 +567,21 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
     assert [s.code for s in cpu.plan.surfaces.shapes].count(BOX) == 1
     fluid = cpu.state.kind == Kind.FLUID
     assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)
+
+
+def test_a_slit_dam_by_its_surface_on_the_device_matches_cpu():
+    """A structure on the device: a slit dam (``[[structures]]``, two piers one particle wide
+    and a slit between them, d0 = 2.5 cm) across a tank 3 particles wide, in front of a
+    column of 3 x 3 x 4 particles, with ``wall_model = "surface"``: the dam's walls are its
+    piers, two boxes of one named wall, as array constants; 2 steps against the CPU."""
+    d0 = 0.025
+    raw = dam_break_raw(d0, "newtonian")
+    raw["geometry"].update(length=8 * d0, width=3 * d0, height=5 * d0, column_length=3 * d0,
+                           column_height=4 * d0, periodic_y=False)
+    raw["numerics"] = {**raw.get("numerics", {}), "wall_model": "surface"}
+    raw["structures"] = [{"name": "slit_dam", "shape": "check_dam", "x": 4 * d0,
+                          "thickness": d0, "height": 2 * d0, "slits": 1, "slit_width": d0}]
+    case = parse_case(raw)
+    cpu, gpu = step_both(case, steps=2)
+    walls = cpu.plan.surfaces.walls
+    assert walls.count(walls[-1]) == 2  # the dam's two piers, one wall

@@ -7,7 +7,7 @@ import tomllib
 import pytest
 
 from debrismps import __version__
-from debrismps.case import load_case
+from debrismps.case import file_values, load_case
 from debrismps.cli import main
 from debrismps.rheology import LAWS
 from debrismps.shipped_examples import EXAMPLES_DIR, data_files, example_names
@@ -55,9 +55,11 @@ def test_copy_writes_examples_with_their_data_files(tmp_path, capsys):
     expected = {f"{n}.toml" for n in names} | set(data_files(with_data[0]))
     assert {p.name for p in (tmp_path / "mine").iterdir()} == expected
     assert out.count("wrote") == len(expected)
-    # The copy runs on its own data: its hydrograph is the copied file, not the package's.
+    # The copy runs on its own data: its data files are the copied ones, not the package's.
     case = load_case(tmp_path / "mine" / f"{with_data[0]}.toml")
-    assert case.inflow.hydrograph.startswith(str((tmp_path / "mine").resolve()))
+    named = file_values(case.model_dump())
+    assert named and all(holder[key].startswith(str((tmp_path / "mine").resolve()))
+                         for _, holder, key in named)
 
 
 def test_copy_keeps_existing_files_unless_forced(tmp_path, capsys):

@@ -45,7 +45,7 @@ from .case import estimate_particles, load_case, parse_case
 from .kinds import Kind
 
 COLUMN = 0.1
-CASES = ("dam_break", "flume_tsubaki")
+CASES = ("dam_break", "flume_tsubaki", "flume_check_dam")
 # A bed law's parameters in the bench: Voellmy's within the ranges RAMMS users calibrate for
 # debris flows (mu 0.05-0.4, xi 100-1000 m/s^2), Coulomb's with the same mu.
 BED_LAWS = {"voellmy": {"law": "voellmy", "mu": 0.2, "xi": 500.0},
@@ -67,12 +67,18 @@ def dam_break_raw(d0: float, rheology: str = "newtonian", bed: str | None = None
     return raw
 
 
-def flume_case(d0: float, numerics: dict | None = None):
+def flume_case(d0: float, numerics: dict | None = None, structures: tuple = ()):
     path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
     with resources.as_file(path) as file:
         return load_case(file, {"particles.d0": d0, "geometry.initial_depth": FLUME_DEPTH,
                                 "case.name": "bench_flume_tsubaki",
+                                **({"structures": list(structures)} if structures else {}),
                                 **{f"numerics.{k}": v for k, v in (numerics or {}).items()}})
+
+
+# flume_check_dam: the bench flume with the closed check dam of examples/flume_check_dam.toml
+CHECK_DAM = {"name": "check_dam", "shape": "check_dam", "x": 1.5, "thickness": 0.02,
+             "height": 0.08}
 
 
 def _d0_for(particles: int, make) -> float:
@@ -95,12 +101,13 @@ def bench_case(name: str, particles: int = 100_000, d0: float | None = None,
     if name == "dam_break":
         def make(spacing):
             return parse_case(dam_break_raw(spacing, rheology, bed, numerics))
-    elif name == "flume_tsubaki":
+    elif name in ("flume_tsubaki", "flume_check_dam"):
         if bed is not None:
             raise ValueError("a bed law is benched on the dam break (--case dam_break)")
+        structures = (CHECK_DAM,) if name == "flume_check_dam" else ()
 
         def make(spacing):
-            return flume_case(spacing, numerics)
+            return flume_case(spacing, numerics, structures)
     else:
         raise ValueError(f"unknown bench case {name!r}; choose from {', '.join(CASES)}")
     return make(d0 if d0 is not None else _d0_for(particles, make))

@@ -340,6 +340,64 @@ Geometry = Annotated[Union[TankGeometry, DamBreakGeometry, ChannelGeometry, Slop
                      Field(discriminator="type")]
 
 
+class Structure(Section):
+    """What every ``[[structures]]`` has: a name (its wall's, in forces.csv), a wall rule
+    and, for the impact coefficient, the x of a flume's gauge upstream of it
+    (``analysis.impact``)."""
+
+    name: str
+    wall: WallKind = "noslip"
+    gauge: float | None = None  # one of measurements.gauges, upstream of the structure, m
+
+
+class BoxStructure(Structure):
+    """A solid box (``geometry.shapes.Box``) in the case's frame: a block, a plate, a house."""
+
+    shape: Literal["box"]
+    centre: Vector  # m
+    size: Vector  # its lengths along its own axes, m
+    yaw: float = 0.0  # its turn about z, from x towards y, degrees
+
+
+class CheckDamStructure(Structure):
+    """A wall across a flume or a tank, normal to its bed, from the bed to the crest and
+    into the side walls: a closed check dam, or with ``slits`` a slit dam of slits
+    ``slit_width`` wide, from the bed to the crest, between piers of equal width, the
+    outermost against the side walls."""
+
+    shape: Literal["check_dam"]
+    x: float  # its upstream face, m
+    thickness: float  # along x, m
+    height: float  # of the crest above the bed, m
+    slits: int = Field(0, ge=0)
+    slit_width: float | None = None  # m
+
+
+class BafflesStructure(Structure):
+    """A row of ``count`` blocks across a flume or a tank, equally spaced: the k-th centred
+    at y = (k + 1/2) W / count, each ``size`` (along x, across y, height above the bed)."""
+
+    shape: Literal["baffles"]
+    x: float  # their upstream faces, m
+    count: int = Field(ge=1)
+    size: Vector  # m
+
+
+class MeshStructure(Structure):
+    """A closed triangle mesh from an STL, OBJ or PLY file (``io.meshes``), scaled, then
+    turned about x, y and z in that order, then moved, in the case's frame."""
+
+    shape: Literal["mesh"]
+    file: str  # relative to the case file
+    scale: float | Vector = 1.0  # about the mesh's origin; metres per mesh unit
+    rotation: Vector = (0.0, 0.0, 0.0)  # degrees about x, then y, then z
+    translation: Vector = (0.0, 0.0, 0.0)  # m
+
+
+StructureSection = Annotated[Union[BoxStructure, CheckDamStructure, BafflesStructure,
+                                   MeshStructure], Field(discriminator="shape")]
+
+
 class Inflow(Section):
     """Inlet conveyor at x = 0 moving at ``velocity``; give exactly one of ``discharge``,
     ``depth`` or ``hydrograph`` (a CSV file of time [s], discharge [m^3/s])."""
@@ -500,9 +558,11 @@ class Case(Section):
     inflow: Inflow | None = None
     bed: Bed | None = None
     measurements: Measurements = Measurements()
+    structures: tuple[StructureSection, ...] = ()
     _hydrograph: Any = PrivateAttr(None)  # the inflow's, read once when the case is checked
     _dem: Any = PrivateAttr(None)  # a terrain's, read once when the case is checked
     _releases: Any = PrivateAttr(None)  # and its release areas
+    _structures: Any = PrivateAttr(())  # the structures' solids, made once when checked
 
     @model_validator(mode="after")
     def _wall_forces_on_the_cpu(self):
@@ -701,6 +761,78 @@ class Case(Section):
                              f"(d0 = {d0} m)")
         return self
 
+    # After _terrain and _flume_and_inflow: a structure is placed in the geometry they check.
+    @model_validator(mode="after")
+    def _structures_in_the_geometry(self):
+        if not self.structures:
+            return self
+        from .geometry.names import base_wall_names  # the geometry package reads cases
+        from .geometry.structures import structure_solid
+        g, d0 = self.geometry, self.particles.d0
+        if g.type in ("channel", "slope_layer"):
+            raise ValueError(f'structures: geometry.type = "{g.type}" is periodic along the '
+                             f'flow, on a turned lattice; put structures in a flume, a tank, '
+                             f'a walls or a terrain case')
+        if getattr(g, "periodic_y", False) or any(getattr(g, "periodic", ())):
+            raise ValueError("structures: the geometry is periodic, and a structure's surface "
+                             "is not continued across the seam; give a geometry without "
+                             "periodic axes")
+        names = [s.name for s in self.structures]
+        taken = set(base_wall_names(self))
+        for k, structure in enumerate(self.structures):
+            name = structure.name
+            if name in taken or names.count(name) > 1:
+                raise ValueError(f"structures[{k}]: the name {name!r} is taken (walls: "
+                                 f"{', '.join(sorted(taken | set(names[:k])))}); each "
+                                 f"structure needs a name of its own (forces.csv reports it)")
+            if structure.gauge is not None:
+                if structure.gauge not in self.measurements.gauges:
+                    raise ValueError(f"structure {name!r}: gauge = {structure.gauge} m is not "
+                                     f"one of measurements.gauges "
+                                     f"{list(self.measurements.gauges)}; add it there")
+                if not self.output.wall_forces:
+                    raise ValueError(f"structure {name!r}: the impact coefficient at gauge = "
+                                     f"{structure.gauge} m divides the force on it; set "
+                                     f"output.wall_forces = true")
+        solids = []
+        for structure in self.structures:
+            solid = structure_solid(structure, g, d0)
+            low, high = solid.bounds()
+            lower, upper = self._structure_room()
+            if np.any(high <= lower) or np.any(low >= upper):
+                raise ValueError(f"structure {structure.name!r} spans "
+                                 f"[{', '.join(f'{v:.4g}' for v in low)}] to "
+                                 f"[{', '.join(f'{v:.4g}' for v in high)}] m, outside the "
+                                 f"geometry's [{', '.join(f'{v:.4g}' for v in lower)}] to "
+                                 f"[{', '.join(f'{v:.4g}' for v in upper)}] m")
+            if structure.shape == "mesh" and self.numerics.wall_model == "surface":
+                raise ValueError(f'structure {structure.name!r}: numerics.wall_model = '
+                                 f'"surface" takes planes, bowls and boxes (and the boxes of a '
+                                 f'slit dam or a row of baffles), not a mesh; give wall_model = '
+                                 f'"particles"')
+            if g.type == "flume" and low[0] < 0.0:
+                raise ValueError(f"structure {structure.name!r} reaches x = {low[0]:.4g} m, "
+                                 f"upstream of the inflow plane x = 0 (the inlet conveyor "
+                                 f"lies there); place it downstream of x = 0")
+            solids.append(solid)
+        self._structures = tuple(solids)
+        return self
+
+    def _structure_room(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where a structure may stand: the geometry's extent, in the case's frame."""
+        g = self.geometry
+        if g.type == "walls":
+            return np.asarray(g.lower), np.asarray(g.upper)
+        if g.type == "terrain":
+            width, length = self._dem.extent
+            return np.array([0.0, 0.0, -np.inf]), np.array([width, length, np.inf])
+        height = g.side_wall_height if g.type == "flume" else g.height
+        return np.zeros(3), np.array([g.length, g.width, height])
+
+    def structure_solids(self) -> tuple:
+        """The structures' solids (``geometry.shapes``), as the case's check made them."""
+        return self._structures
+
 # The laws ``Case`` itself admits: with no other law registered a case is a ``Case``, which
 # pickles by reference (the sweeps send cases to Dask workers).
 LAWS_AT_IMPORT = dict(LAWS)
@@ -855,27 +987,26 @@ def parse_case(raw: dict, source: str = "case") -> Case:
 # array, key) for the key of each table of an array of tables. Resolved when a case is
 # loaded, copied with it by ``debrismps examples copy``, and part of the case's identity by
 # their content (``data_files``).
-FILE_KEYS = (("inflow", "hydrograph"), ("geometry", "dem"), ("geometry", "release", "file"))
+FILE_KEYS = (("inflow", "hydrograph"), ("geometry", "dem"), ("geometry", "release", "file"),
+             ("structures", "file"))
 
 
 def file_values(table: dict) -> list[tuple[str, dict, str]]:
     """(dotted key, the table that holds it, key) of each data file a case table (raw, or a
-    case's ``model_dump``) names."""
-    found = []
-    for section, *inner in FILE_KEYS:
-        values = table.get(section)
-        if not isinstance(values, dict):
-            continue
-        if len(inner) == 1:
-            holders = [(f"{section}.{inner[0]}", values)]
-        else:
-            items = values.get(inner[0])
-            items = items if isinstance(items, (list, tuple)) else ()
-            holders = [(f"{section}.{inner[0]}[{k}].{inner[1]}", item)
-                       for k, item in enumerate(items)]
-        found += [(dotted, holder, inner[-1]) for dotted, holder in holders
-                  if isinstance(holder, dict) and isinstance(holder.get(inner[-1]), str)]
-    return found
+    case's ``model_dump``) names; an array of tables on the way is walked table by table."""
+    def walk(holder, path: tuple, dotted: str) -> list:
+        if isinstance(holder, (list, tuple)):
+            return [found for k, item in enumerate(holder)
+                    for found in walk(item, path, f"{dotted}[{k}]")]
+        if not isinstance(holder, dict):
+            return []
+        key, *rest = path
+        name = f"{dotted}.{key}" if dotted else key
+        if rest:
+            return walk(holder.get(key), tuple(rest), name)
+        return [(name, holder, key)] if isinstance(holder.get(key), str) else []
+
+    return [found for path in FILE_KEYS for found in walk(table, path, "")]
 
 
 def data_files(table: dict) -> dict[str, dict[str, str]]:

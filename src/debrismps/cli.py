@@ -123,9 +123,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_sweep_parser(sub, _positive_int)
 
+    from .bench import CASES as BENCH_CASES
     bench = sub.add_parser("bench", help="measure the speed of the explicit MPS step")
-    bench.add_argument("--case", choices=["dam_break", "flume_tsubaki"], default="dam_break",
-                       help="benchmark case (default dam_break)")
+    bench.add_argument("--case", choices=list(BENCH_CASES), default="dam_break",
+                       help="benchmark case (default dam_break; flume_check_dam: the flume "
+                            "with a closed check dam at x = 1.5 m)")
     bench.add_argument("--particles", type=_positive_int, default=100_000,
                        help="approximate particle count (default 100000)")
     bench.add_argument("--d0", type=_positive, help="particle spacing [m] (overrides --particles)")

@@ -22,6 +22,7 @@ from .case import Case, CaseError, data_files, estimate_particles
 from .io.checkpoint import (Checkpointer, checkpoint_case, checkpoint_data, checkpoints,
                             intact_checkpoint, restore)
 from .io.files import read_json, write_json
+from .io.timeseries import TimeSeriesWriter, read_timeseries
 from .io.maps import MapsOutput
 from .io.ownership import accept_any, claim, empty_only
 from .analysis.hazard_maps import HazardMaps, MapGrid
@@ -203,7 +204,7 @@ def _run(case: Case, stepper, out: Path, resumed: dict | None, progress: bool, f
         made_by["resumed_from"] = resumed["checkpoint"]
 
     def finish(s: Simulation, outcome: Outcome) -> None:
-        summary.update(make_summary(s, outcome), **made_by)
+        summary.update(make_summary(s, outcome), **impacts(case, out), **made_by)
         write_json(out / "summary.json", summary)
 
     sim.at_end(finish)
@@ -214,6 +215,31 @@ def _run(case: Case, stepper, out: Path, resumed: dict | None, progress: bool, f
         from .plots import plot_run
         plot_run(out)
     return summary
+
+
+def impacts(case: Case, out: Path) -> dict:
+    """The impact coefficient of each structure with a gauge (``analysis.impact``), from the
+    run's forces.csv and gauges.csv; its rows into impact.csv."""
+    gauged = [s for s in case.structures if s.gauge is not None]
+    if not gauged or not (out / "forces.csv").is_file() or not (out / "gauges.csv").is_file():
+        return {}
+    from .analysis.impact import flow_width, impact_coefficient
+    forces, gauges = read_timeseries(out / "forces.csv"), read_timeseries(out / "gauges.csv")
+    d0 = case.particles.d0
+    width = round(case.geometry.width / d0) * d0  # the lattice's, as the gauges take it
+    report, columns = {}, {"t": forces.get("t", [])}
+    for structure, solid in zip(case.structures, case.structure_solids()):
+        if structure.gauge is None:
+            continue
+        rows, report[structure.name] = impact_coefficient(
+            forces, gauges, structure.name, structure.gauge, case.bulk_density(),
+            -case.gravity.vector()[2], flow_width(structure.shape, solid.bounds(), width), d0)
+        columns.update({f"{structure.name}_{k}": v for k, v in rows.items() if k != "t"})
+    writer = TimeSeriesWriter(out / "impact.csv", list(columns))
+    for k in range(len(columns["t"])):
+        writer.append({c: float(v[k]) for c, v in columns.items()})
+    writer.close()
+    return {"impact": {"file": "impact.csv", "structures": report}}
 
 
 def provenance(case: Case, case_file: Path | None) -> dict:

@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from ..cpu.drivers import run_pass
-from ..geometry.shapes import shape_table
+from ..geometry.shapes import shape_table, surface_parts
 from ..physics.wall_pressure import surface_pressure_at
 from ..physics.wall_surface import BOX, collision_reach, surface_collisions
 from ..step.declare import ParticlePass
@@ -63,7 +63,8 @@ def surface_collision_changes(position, velocity, rows, code, parameters, reach,
 def wall_boxes(shapes) -> np.ndarray:
     """The rows of ``shape_table`` of the boxes among the walls' ``shapes`` (None skipped):
     what the fluid's pressure at a wall's surface is not taken through."""
-    return shape_table([s for s in shapes if s is not None and s.code == BOX])[1]
+    return shape_table([part for s in shapes if s is not None for part in surface_parts(s)
+                        if part.code == BOX])[1]
 
 
 def surface_pressure(stepper, rows: np.ndarray | None = None) -> np.ndarray:

@@ -18,6 +18,7 @@ from ..boundaries.wall_surfaces import WallSurfaces
 from ..case import Case
 from ..domain import Domain
 from ..geometry import build, wall_names, wall_shapes
+from ..geometry.shapes import surface_parts
 from ..operators.kernel import KernelConstants
 from ..rheology import Rheology
 from ..rheology.registry import registered_laws
@@ -50,12 +51,13 @@ def assemble(case: Case) -> Parts:
 
 
 def build_surfaces(case: Case, shapes: tuple) -> WallSurfaces | None:
-    """The walls by their surfaces (``shapes``, the case's ``wall_shapes``), where
-    ``[numerics] wall_model = "surface"``."""
+    """The walls by their surfaces (``shapes``, the case's ``wall_shapes``; a union's parts
+    each), where ``[numerics] wall_model = "surface"``."""
     if case.numerics.wall_model != "surface":
         return None
-    return WallSurfaces([s for s in shapes if s is not None],
-                        [k for k, s in enumerate(shapes) if s is not None])
+    parts = [(k, part) for k, s in enumerate(shapes) if s is not None
+             for part in surface_parts(s)]
+    return WallSurfaces([part for _, part in parts], [k for k, _ in parts])
 
 
 def build_rheology(case: Case) -> Rheology:

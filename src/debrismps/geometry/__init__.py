@@ -8,16 +8,29 @@ from ..case import Case, CaseError
 from ..domain import Domain
 from ..kinds import Kind
 from ..state import ParticleState
-from .channel import CHANNEL_WALLS, build_channel
-from .flume import FLUME_WALLS, build_flume
+from .channel import build_channel
+from .flume import build_flume
 from .lattice import lattice_counts
 from .shapes import HalfSpace
-from .tank import TANK_WALLS, build_tank
-from .terrain import TERRAIN_WALLS, build_terrain, terrain_shape
+from .names import base_wall_names
+from .structures import add_structures
+from .tank import build_tank
+from .terrain import build_terrain, terrain_shape
 from .walls import build_walls
 
 
 def build(case: Case) -> tuple[ParticleState, Domain]:
+    """The case's particles and computational box: its geometry, then its structures."""
+    state, domain = build_geometry(case)
+    if case.structures:
+        state = add_structures(state, domain, base_wall_shapes(case), case.structure_solids(),
+                               [s.wall for s in case.structures], len(base_wall_names(case)),
+                               case.particles.d0)
+        _check_structures_built(case, state)
+    return state, domain
+
+
+def build_geometry(case: Case) -> tuple[ParticleState, Domain]:
     g = case.geometry
     d0 = case.particles.d0
     if g.type == "channel":
@@ -65,6 +78,16 @@ def _check_walls_built(case: Case, state: ParticleState) -> None:
                             f"the box, or behind another wall")
 
 
+def _check_structures_built(case: Case, state: ParticleState) -> None:
+    """A structure with no particle lies outside the box or inside another wall."""
+    first = len(base_wall_names(case))
+    built = np.bincount(state.wall[state.wall >= first] - first, minlength=len(case.structures))
+    for structure, count in zip(case.structures, built):
+        if count == 0:
+            raise CaseError(f"structure {structure.name!r} has no wall particle: it lies "
+                            f"outside the computational box, or inside the geometry's walls")
+
+
 def _check_releases_filled(case: Case, state: ParticleState, releases) -> None:
     """A release area that holds no fluid particle is a mistake in the case file."""
     fluid = state.position[state.kind == Kind.FLUID]
@@ -80,6 +103,11 @@ def wall_shapes(case: Case) -> tuple:
     """The shape of each named wall (``wall_names``; ``shapes``), None for a name that has no
     particles: the walls by their surface (``[numerics] wall_model = "surface"``) take these.
     A flume's or a tank's side walls are whole planes: their top edge is not a surface."""
+    return base_wall_shapes(case) + tuple(case.structure_solids())
+
+
+def base_wall_shapes(case: Case) -> tuple:
+    """The shapes of the geometry's own walls (``base_wall_names``)."""
     g = case.geometry
     d0 = case.particles.d0
     if g.type == "walls":
@@ -105,16 +133,10 @@ def wall_shapes(case: Case) -> tuple:
 
 def wall_names(case: Case) -> tuple[str, ...]:
     """The names of the case's walls: ``ParticleState.wall`` of a wall particle indexes them
-    (a name may have no particles, as the y walls of a tank periodic in y)."""
-    kind = case.geometry.type
-    if kind == "walls":
-        return tuple(w.name for w in case.geometry.walls)
-    if kind == "terrain":
-        return TERRAIN_WALLS
-    if kind in ("channel", "slope_layer"):
-        return CHANNEL_WALLS
-    return FLUME_WALLS if kind == "flume" else TANK_WALLS
+    (a name may have no particles, as the y walls of a tank periodic in y): the geometry's,
+    then the structures'."""
+    return base_wall_names(case) + tuple(s.name for s in case.structures)
 
 
-__all__ = ["build", "wall_names", "wall_shapes", "build_tank", "build_channel", "build_flume",
+__all__ = ["build", "wall_names", "wall_shapes", "base_wall_names", "base_wall_shapes", "build_tank", "build_channel", "build_flume",
            "build_walls", "build_terrain"]

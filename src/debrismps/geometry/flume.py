@@ -63,5 +63,6 @@ def build_flume(length: float, width: float, side_wall_height: float, d0: float,
     ])
     margin = (t + 1) * d0
     lower = (first * d0 - margin, -t * d0 - margin, -t * d0 - margin)
-    upper = (nx * d0 + margin, (ny + t) * d0 + margin, nz * d0 + 2 * margin)
+    # as a tank's: room above the side walls for a jet up a structure's face to fall back
+    upper = (nx * d0 + margin, (ny + t) * d0 + margin, max(2.0 * nz * d0, nz * d0 + 4 * margin))
     return state, Domain(lower, upper, (False, False, False))

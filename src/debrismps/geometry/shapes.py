@@ -15,7 +15,9 @@ which the builders call over arrays of points (``surface_distances``, beside it,
 cache of the loop is renewed with the formula) and the step's walls by their surface call at
 each particle: a shape is a code (``PLANE``, ``PARABOLOID``, ``BOX``) and a row of eight
 parameters. A terrain's ``HeightField`` is a grid, not a row: its distance is numpy's, for the
-builders only, and the walls by their surface do not take it (docs/terrain.md).
+builders only, and the walls by their surface do not take it (docs/terrain.md); nor a
+structure's ``Mesh`` (trimesh's distance). A ``Union`` of shapes (a slit dam's piers, a row of
+baffles) is one wall: the walls by their surface take each of its parts.
 """
 
 from __future__ import annotations
@@ -99,6 +101,13 @@ class Box(Shape):
         row[6:8] = np.cos(angle), np.sin(angle)
         return row
 
+    def bounds(self) -> np.ndarray:
+        """[lower, upper] corners of the axis-aligned box around it."""
+        row = self.parameters()
+        cos, sin = abs(row[6]), abs(row[7])
+        half = np.array([cos * row[3] + sin * row[4], sin * row[3] + cos * row[4], row[5]])
+        return np.stack([row[:3] - half, row[:3] + half])
+
     def faces(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """(centre, outward unit normal, the box's thickness along it) of each of its six
         faces, from the axes its parameters hold."""
@@ -117,6 +126,8 @@ def shape_table(shapes) -> tuple[np.ndarray, np.ndarray]:
 
 
 HEIGHT_FIELD = -1  # no compiled formula: the walls by their surface do not take it
+UNION = -2  # of shapes: the walls by their surface take its parts
+MESH = -3  # a triangle mesh: no compiled formula
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,3 +178,93 @@ class HeightField(Shape):
         distance = np.where(ground, (points[:, 2] - h) / norm, np.inf)
         normal[~ground] = (0.0, 0.0, 1.0)
         return distance, normal
+
+
+@dataclass(frozen=True)
+class Union(Shape):
+    """The solid that is the union of ``parts`` (boxes: a slit dam's piers, a row of
+    baffles): a point's distance and normal are those of the part it lies deepest behind, or
+    nearest in front of (the first of a tie)."""
+
+    parts: tuple
+    code = UNION
+
+    def parameters(self) -> np.ndarray:
+        raise NotImplementedError("a union has no row of parameters: its parts have")
+
+    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        found = [part.distance(points) for part in self.parts]
+        distances = np.stack([d for d, _ in found])
+        nearest = np.argmin(distances, axis=0)
+        columns = np.arange(distances.shape[1])
+        return distances[nearest, columns], np.stack([n for _, n in found])[nearest, columns]
+
+    def bounds(self) -> np.ndarray:
+        corners = np.stack([part.bounds() for part in self.parts])
+        return np.stack([corners[:, 0].min(axis=0), corners[:, 1].max(axis=0)])
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh(Shape):
+    """The solid inside a closed triangle mesh (a ``trimesh.Trimesh``, watertight, its faces
+    wound outwards). d is the distance to the nearest point c of the surface, negative
+    inside (trimesh's ray test); n is the face's normal where c lies inside a face, else
+    (x - c) / d, the direction from that point, which turns round an edge or a corner."""
+
+    mesh: object
+    code = MESH
+
+    def parameters(self) -> np.ndarray:
+        raise NotImplementedError("a mesh has no row of parameters: the walls by their "
+                                  "surface do not take it")
+
+    def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        import trimesh
+        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        if not len(points):
+            return np.zeros(0), np.zeros((0, 3))
+        # trimesh's candidate faces, each's exact nearest point, the nearest of them: its own
+        # closest_point takes squared distances within 1e-8 m^2 as a tie, millimetres here
+        candidates = trimesh.proximity.nearby_faces(self.mesh, points)
+        face = np.concatenate(candidates).astype(np.int64)
+        owner = np.repeat(np.arange(len(points)), [len(c) for c in candidates])
+        near = trimesh.triangles.closest_point(self.mesh.triangles[face], points[owner])
+        squared = np.einsum("ij,ij->i", points[owner] - near, points[owner] - near)
+        order = np.lexsort((squared, owner))
+        best = order[np.searchsorted(owner[order], np.arange(len(points)))]
+        closest, triangle = near[best], face[best]
+        gap = np.sqrt(squared[best])
+        inside = self.mesh.contains(points)
+        distance = np.where(inside, -gap, gap)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            normal = (points - closest) / distance[:, None]
+        # over a face's inside its normal, exact where x - c loses digits near the surface
+        weights = trimesh.triangles.points_to_barycentric(self.mesh.triangles[triangle],
+                                                          closest)
+        on_face = np.all(weights > 1e-9, axis=1) | (gap <= 1e-12 * self.mesh.scale)
+        normal[on_face] = self.mesh.face_normals[triangle[on_face]]
+        return distance, normal
+
+    def bounds(self) -> np.ndarray:
+        return np.asarray(self.mesh.bounds, dtype=np.float64)
+
+    def faces(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """(a point, outward unit normal, the mesh's thickness behind it) of each plane its
+        triangles lie in (coplanar triangles to 1e-9 of the mesh's size are one face)."""
+        mesh = self.mesh
+        normals = mesh.face_normals
+        offsets = np.einsum("ij,ij->i", normals, mesh.triangles_center)
+        keys = np.round(np.column_stack([normals, offsets / mesh.scale]), 9)
+        _, first = np.unique(keys, axis=0, return_index=True)
+        faces = []
+        for k in np.sort(first):
+            normal = normals[k]
+            point = mesh.triangles_center[k]
+            faces.append((point, normal, float(np.max((point - mesh.vertices) @ normal))))
+        return faces
+
+
+def surface_parts(shape) -> tuple:
+    """The shapes the walls by their surface take for a wall: a union's parts, else the
+    shape itself."""
+    return tuple(shape.parts) if isinstance(shape, Union) else (shape,)

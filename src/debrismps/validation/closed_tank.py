@@ -3,9 +3,11 @@
 ``closed_tank``: a box closed on all four sides; ``closed_tank_inclined``: its end wall leans
 out at 30 degrees from the vertical and crosses the lattice; ``plate_in_a_tank`` and
 ``block_in_a_tank``: its end wall a plate one particle layer thick or a block five thick, dry
-behind; ``v_channel_at_rest``: a V-shaped channel whose two banks cross the lattice at 45
+behind; ``plate_structure_in_a_tank`` and ``plate_structure_inclined``: the plate a structure
+from a mesh (``[[structures]]``), upright or leaning out at 30 degrees; ``v_channel_at_rest``: a V-shaped channel whose two banks cross the lattice at 45
 degrees and meet at a right angle, closed at both ends. All are ``walls`` geometries whose
-walls are planes or boxes, each box holding the water back by one face, so every reference
+walls are planes, boxes or structures, each box or structure holding the water back by one
+face, so every reference
 below is computed from the planes and those faces
 alone. Water at rest with its surface at z = H (H such that the container holds the fluid's
 volume N d0^3 below it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
@@ -55,26 +57,37 @@ BED_TOLERANCE = 0.02
 AVERAGE_FROM = 0.4  # s: the start-up sloshing has been damped
 
 
-def _box_face(wall, inside: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """(point, unit normal, the box's thickness along it) of the face of the box ``wall``
-    that has the point ``inside`` the water in front of it (the one face that holds the water
-    back)."""
-    facing = [face for face in wall.solid().faces() if (inside - face[0]) @ face[1] > 0.0]
+def _box_face(name: str, solid, inside: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(point, unit normal, the solid's thickness along it) of the face of the box or mesh
+    ``solid`` that has the point ``inside`` the water in front of it (the one face that holds
+    the water back)."""
+    facing = [face for face in solid.faces() if (inside - face[0]) @ face[1] > 0.0]
     if len(facing) != 1:
-        raise ValueError(f"box wall {wall.name!r} does not hold the water back by one face")
+        raise ValueError(f"wall {name!r} does not hold the water back by one face")
     return facing[0]
+
+
+def _solids(case) -> list[tuple[str, object]]:
+    """(name, solid) of each wall that holds the water back by a face: the geometry's boxes
+    and the structures."""
+    boxes = [(w.name, w.solid()) for w in case.geometry.walls if w.shape == "box"]
+    return boxes + [(s.name, solid) for s, solid in zip(case.structures,
+                                                         case.structure_solids())]
 
 
 def _planes(case, inside: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(name, point, unit normal into the fluid) of each wall: a plane, or the face of a box
-    that holds the water back (``inside`` a point of the water)."""
+    or a structure that holds the water back (``inside`` a point of the water)."""
     planes = []
+    faced = dict(_solids(case))
     for w in case.geometry.walls:
         if w.shape == "box":
-            point, normal, _ = _box_face(w, inside)
-        else:
-            point, normal = np.asarray(w.point, dtype=float), np.asarray(w.normal, dtype=float)
+            continue
+        point, normal = np.asarray(w.point, dtype=float), np.asarray(w.normal, dtype=float)
         planes.append((w.name, point, normal / np.linalg.norm(normal)))
+    for name, solid in faced.items():
+        point, normal, _ = _box_face(name, solid, inside)
+        planes.append((name, point, normal))
     return planes
 
 
@@ -160,7 +173,7 @@ def run(out: Path, progress: bool = True, d0: float | None = None,
     sums = {}
     samples = [0]
     crossed = [0]
-    holding_faces = [_box_face(w, inside) for w in case.geometry.walls if w.shape == "box"]
+    holding_faces = [_box_face(name, solid, inside) for name, solid in _solids(case)]
 
     def accumulate(s) -> None:
         st = s.state
@@ -272,3 +285,18 @@ def run_block(out: Path, progress: bool = True, d0: float | None = None,
               end_time: float | None = None, numerics: dict | None = None) -> CaseResult:
     """``block_in_a_tank``: the end wall a block five particle layers thick, dry behind."""
     return run(out, progress, d0, end_time, numerics, name="block_in_a_tank")
+
+
+def run_plate_structure(out: Path, progress: bool = True, d0: float | None = None,
+                        end_time: float | None = None,
+                        numerics: dict | None = None) -> CaseResult:
+    """``plate_structure_in_a_tank``: the end wall a structure, a plate from a mesh."""
+    return run(out, progress, d0, end_time, numerics, name="plate_structure_in_a_tank")
+
+
+def run_plate_structure_inclined(out: Path, progress: bool = True, d0: float | None = None,
+                                 end_time: float | None = None,
+                                 numerics: dict | None = None) -> CaseResult:
+    """``plate_structure_inclined``: that plate leaning out at 30 degrees, across the
+    lattice."""
+    return run(out, progress, d0, end_time, numerics, name="plate_structure_inclined")

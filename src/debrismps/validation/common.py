@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -10,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..backends import make_stepper
-from ..case import Case, parse_case
+from ..case import Case, parse_case, read_case_table
 from ..progress import ProgressDisplay
 from ..solver.simulation import Simulation
 
@@ -38,8 +37,8 @@ def example_case(name: str, overrides: dict | None = None) -> Case:
     """A case file shipped in ``debrismps/examples``, with nested overrides; a [rheology] or
     [bed] that names another law replaces the file's (one law's parameters are not
     another's)."""
-    text = resources.files("debrismps").joinpath("examples", f"{name}.toml").read_text()
-    raw = tomllib.loads(text)
+    path = resources.files("debrismps").joinpath("examples", f"{name}.toml")
+    raw = read_case_table(Path(str(path)))  # its data files found beside it
     for section, values in (overrides or {}).items():
         if section in ("rheology", "bed") and values.get("law", raw.get(section, {}).get("law")) \
                 != raw.get(section, {}).get("law"):

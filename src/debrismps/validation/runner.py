@@ -8,8 +8,8 @@ from pathlib import Path
 from ..io.files import write_json
 from ..io.ownership import claim
 from . import (bed_friction, closed_tank, dam_break, granular_collapse, hydrostatic,
-               lake_at_rest, operators, poiseuille, sliding_layer, slump, uniform_flow,
-               viscoplastic)
+               jet_on_a_plate, lake_at_rest, operators, poiseuille, sliding_layer, slump,
+               uniform_flow, viscoplastic)
 from ..case import CaseError
 from ..solver.simulation import StopRequest, restore_signals, route_stop_signals
 
@@ -20,6 +20,9 @@ CASES = {
     "closed_tank_inclined": closed_tank.run_inclined,
     "plate_in_a_tank": closed_tank.run_plate,
     "block_in_a_tank": closed_tank.run_block,
+    "plate_structure_in_a_tank": closed_tank.run_plate_structure,
+    "plate_structure_inclined": closed_tank.run_plate_structure_inclined,
+    "jet_on_a_plate": jet_on_a_plate.run,
     "v_channel_at_rest": closed_tank.run_v_channel,
     "lake_in_a_bowl": lake_at_rest.run,
     "poiseuille": poiseuille.run,
