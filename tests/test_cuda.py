@@ -569,19 +569,48 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
     assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)
 
 
-def test_a_slit_dam_by_its_surface_on_the_device_matches_cpu():
-    """A structure on the device: a slit dam (``[[structures]]``, two piers one particle wide
-    and a slit between them, d0 = 2.5 cm) across a tank 3 particles wide, in front of a
-    column of 3 x 3 x 4 particles, with ``wall_model = "surface"``: the dam's walls are its
-    piers, two boxes of one named wall, as array constants; 2 steps against the CPU."""
-    d0 = 0.025
-    raw = dam_break_raw(d0, "newtonian")
-    raw["geometry"].update(length=8 * d0, width=3 * d0, height=5 * d0, column_length=3 * d0,
-                           column_height=4 * d0, periodic_y=False)
-    raw["numerics"] = {**raw.get("numerics", {}), "wall_model": "surface"}
-    raw["structures"] = [{"name": "slit_dam", "shape": "check_dam", "x": 4 * d0,
-                          "thickness": d0, "height": 2 * d0, "slits": 1, "slit_width": d0}]
-    case = parse_case(raw)
-    cpu, gpu = step_both(case, steps=2)
-    walls = cpu.plan.surfaces.walls
-    assert walls.count(walls[-1]) == 2  # the dam's two piers, one wall
+def test_a_mesh_and_a_height_field_by_their_surface_on_the_device_match_cpu():
+    """The grids of ``wall_model = "surface"`` on the device (``GRID``, ``HEIGHT_FIELD``: their
+    samples in the parameters' rows after the walls'): the column of the plate test held by
+    a plate from a mesh (unit_cube.stl, 2 cm thick), its bed by its surface a height field's
+    plane tilted 5 degrees instead of the plane (a terrain's band is too large for the
+    simulator; its wall particles stay the plane's); 2 steps against the CPU."""
+    from importlib import resources
+    from debrismps.geometry.shapes import HeightField, shape_table
+    from debrismps.physics.wall_surface import GRID, HEIGHT_FIELD
+    cube = resources.files("debrismps").joinpath("examples", "unit_cube.stl")
+    plane = {"shape": "plane", "point": [0.0, 0.0, 0.0]}
+    case = parse_case({
+        "case": {"name": "tiny_mesh_plate"},
+        "geometry": {"type": "walls", "lower": [-0.06, -0.06, -0.06],
+                     "upper": [0.1, 0.12, 0.12], "fluid_lower": [0.0, 0.0, 0.0],
+                     "fluid_upper": [0.06, 0.06, 0.08],
+                     "walls": [{**plane, "name": "wall_x_min", "normal": [1.0, 0.0, 0.0]},
+                               {**plane, "name": "wall_y_min", "normal": [0.0, 1.0, 0.0]},
+                               {"shape": "plane", "name": "wall_y_max",
+                                "point": [0.0, 0.06, 0.0], "normal": [0.0, -1.0, 0.0]},
+                               {**plane, "name": "bed", "normal": [0.0, 0.0, 1.0]}]},
+        "structures": [{"name": "plate", "shape": "mesh", "file": str(cube),
+                        "scale": [0.02, 0.18, 0.18], "translation": [0.07, 0.03, 0.03]}],
+        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
+        "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
+        "time": {"end_time": 0.01}})
+    xs = np.arange(-0.1, 0.16, 0.02)
+    tilted = np.tan(np.radians(5.0)) * np.broadcast_to(xs[None, :], (len(xs), len(xs)))
+    ground = HeightField(tilted.copy(), xs[0], xs[0], 0.02, 0.02)
+
+    def parts():
+        made = trimmed_parts(case)
+        surfaces = made.surfaces
+        bed = surfaces.walls.index(3)
+        surfaces.shapes = surfaces.shapes[:bed] + (ground,) + surfaces.shapes[bed + 1:]
+        surfaces.code, surfaces.parameters = shape_table(surfaces.shapes)
+        return made
+
+    cpu, gpu = BACKENDS["cpu"](parts()), CudaExplicitMPS(parts())
+    assert {GRID, HEIGHT_FIELD} <= set(cpu.plan.surfaces.code.tolist())
+    for _ in range(2):
+        assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
+        assert_same_state(cpu, gpu)
+    fluid = cpu.state.kind == Kind.FLUID
+    assert np.any(cpu.state.pressure[fluid] > 0)

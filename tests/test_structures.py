@@ -254,3 +254,30 @@ def test_a_run_directory_gets_impact_csv_from_its_forces_and_gauges(tmp_path):
     assert report["quasi_steady_alpha"] == pytest.approx(2.0 / load)
     rows = read_timeseries(tmp_path / "impact.csv")
     np.testing.assert_allclose(rows["dam_alpha"], np.array(rows["dam_Fx"]) / load, rtol=1e-8)
+
+
+def test_a_meshs_grid_is_exact_over_its_faces_and_near_at_its_edges():
+    """The step's grid of a mesh (``GRID``: trilinear between nodes d0/2 apart): a box
+    turned 30 degrees about z and 20 about x, in double precision. Where a point's grid cell
+    lies wholly in front of or behind one face (the distance linear there) the grid is the
+    exact distance and normal to 1e-12; within 2 d0 of the surface anywhere, the distance is
+    within d0/4 of the exact one (the cells that straddle an edge or the medial plane)."""
+    import trimesh
+    from debrismps.geometry.shapes import Mesh, shape_table
+    from debrismps.physics.wall_surface import surface_distances
+    turn = trimesh.transformations.euler_matrix(np.radians(20), 0.0, np.radians(30), "sxyz")
+    box = trimesh.creation.box(extents=(0.12, 0.08, 0.04), transform=turn)
+    solid = Mesh(box, 0.5 * D0, 5 * D0)
+    table = shape_table([solid])
+    rng = np.random.default_rng(4)
+    # over the middle of a big face (normal: the box's third axis), within 1.5 d0 of it
+    u, v = rng.uniform(-0.03, 0.03, 300), rng.uniform(-0.015, 0.015, 300)
+    w = 0.02 + rng.uniform(-1.5 * D0, 1.5 * D0, 300)
+    points = np.column_stack([u, v, w]) @ turn[:3, :3].T
+    d, n = surface_distances(*table, points)
+    exact_d, exact_n = solid.distance(points)
+    assert np.abs(d - exact_d).max() < 1e-12
+    assert np.abs(n - exact_n).max() < 1e-12
+    near = box.sample(400) + rng.uniform(-2 * D0, 2 * D0, (400, 3))
+    assert np.abs(surface_distances(*table, near)[0] - solid.distance(near)[0]).max() \
+        < 0.25 * D0

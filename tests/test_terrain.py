@@ -205,13 +205,11 @@ def test_bad_terrain_is_refused_with_its_key(tmp_path, change, message):
         terrain_case(path, **change)
 
 
-def test_terrain_refuses_a_tilted_gravity_and_the_surface_walls(tmp_path):
+def test_terrain_refuses_a_tilted_gravity(tmp_path):
     path = write_geotiff(tmp_path / "plane.tif", plane_grid(16, 12, 2.0), 2.0)
     base = terrain_case(path).model_dump(exclude_unset=True)
-    for section, values, message in (("gravity", {"slope_deg": 10.0}, "z-up frame"),
-                                     ("numerics", {"wall_model": "surface"}, "wall particles")):
-        with pytest.raises(CaseError, match=message):
-            parse_case({**base, section: values})
+    with pytest.raises(CaseError, match="z-up frame"):
+        parse_case({**base, "gravity": {"slope_deg": 10.0}})
 
 
 def test_a_dem_that_is_not_a_raster(tmp_path):

@@ -665,10 +665,6 @@ class Case(Section):
             raise ValueError(f"gravity.slope_deg = {self.gravity.slope_deg}: a terrain is in the "
                              f"z-up frame, where gravity is (0, 0, -g) and the DEM gives the "
                              f"slopes; leave slope_deg out")
-        if self.numerics.wall_model != "particles":
-            raise ValueError('numerics.wall_model = "surface" takes planes, bowls and boxes; a '
-                             'terrain\'s wall is its wall particles (docs/terrain.md): give '
-                             'wall_model = "particles"')
         from .geometry.terrain import columns_without_ground, releases_of  # reads cases
         from .io.dem import DemError, read_dem
         from .io.release_areas import ReleaseFileError
@@ -805,11 +801,6 @@ class Case(Section):
                                  f"[{', '.join(f'{v:.4g}' for v in high)}] m, outside the "
                                  f"geometry's [{', '.join(f'{v:.4g}' for v in lower)}] to "
                                  f"[{', '.join(f'{v:.4g}' for v in upper)}] m")
-            if structure.shape == "mesh" and self.numerics.wall_model == "surface":
-                raise ValueError(f'structure {structure.name!r}: numerics.wall_model = '
-                                 f'"surface" takes planes, bowls and boxes (and the boxes of a '
-                                 f'slit dam or a row of baffles), not a mesh; give wall_model = '
-                                 f'"particles"')
             if g.type == "flume" and low[0] < 0.0:
                 raise ValueError(f"structure {structure.name!r} reaches x = {low[0]:.4g} m, "
                                  f"upstream of the inflow plane x = 0 (the inlet conveyor "

@@ -13,20 +13,23 @@ curvature.
 The formula of each shape is one compiled function (``physics.wall_surface.surface_distance``),
 which the builders call over arrays of points (``surface_distances``, beside it, so that numba's
 cache of the loop is renewed with the formula) and the step's walls by their surface call at
-each particle: a shape is a code (``PLANE``, ``PARABOLOID``, ``BOX``) and a row of eight
-parameters. A terrain's ``HeightField`` is a grid, not a row: its distance is numpy's, for the
-builders only, and the walls by their surface do not take it (docs/terrain.md); nor a
-structure's ``Mesh`` (trimesh's distance). A ``Union`` of shapes (a slit dam's piers, a row of
-baffles) is one wall: the walls by their surface take each of its parts.
+each particle: a shape is a code (``PLANE``, ``PARABOLOID``, ``BOX``, ``HEIGHT_FIELD``,
+``GRID``) and a row of eight parameters, and a grid's samples (``samples``) in rows after the
+walls' (``shape_table``). A terrain's ``HeightField`` is its DEM's grid of heights. A
+structure's ``Mesh`` gives the builders trimesh's exact distance and the step a grid of it
+(``GRID``), sampled once. A ``Union`` of shapes (a slit dam's piers, a row of baffles) is one
+wall: the walls by their surface take each of its parts.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from ..physics.wall_surface import BOX, PARABOLOID, PARAMETERS, PLANE, surface_distances
+from ..physics.wall_surface import (BOX, FIRST_ROW, GRID, HEIGHT_FIELD, NO_GROUND, PARABOLOID,
+                                    PARAMETERS, PLANE, heights, surface_distances)
 
 
 def _unit(vector) -> np.ndarray:
@@ -36,16 +39,21 @@ def _unit(vector) -> np.ndarray:
 
 
 class Shape:
-    """A solid given by a code of ``surface_distance`` and its parameters."""
+    """A solid given by a code of ``surface_distance``, its parameters and, for a grid, its
+    samples."""
 
     code: int
 
     def parameters(self) -> np.ndarray:
         raise NotImplementedError
 
+    def samples(self) -> np.ndarray:
+        """A grid's values, in the order its code reads them; none for a formula."""
+        return np.zeros(0)
+
     def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
-        return surface_distances(np.array([self.code]), self.parameters()[None, :], points)
+        return surface_distances(*shape_table([self]), points)
 
 
 @dataclass(frozen=True)
@@ -119,15 +127,22 @@ class Box(Shape):
 
 
 def shape_table(shapes) -> tuple[np.ndarray, np.ndarray]:
-    """(codes, parameters) of ``shapes``, the arrays ``surface_distance`` reads."""
+    """(codes, parameters) of ``shapes``, the arrays ``surface_distance`` reads: a row per
+    shape, then the grids' samples, PARAMETERS to a row, each grid's first row in its own."""
     codes = np.array([s.code for s in shapes], dtype=np.int64)
-    parameters = np.array([s.parameters() for s in shapes]).reshape(len(shapes), PARAMETERS)
-    return codes, parameters
+    rows = np.array([s.parameters() for s in shapes]).reshape(len(shapes), PARAMETERS)
+    blocks = []
+    for k, shape in enumerate(shapes):
+        values = shape.samples()
+        if values.size:
+            rows[k, FIRST_ROW[shape.code]] = len(shapes) + sum(len(b) for b in blocks)
+            block = np.zeros(-(-values.size // PARAMETERS) * PARAMETERS)
+            block[:values.size] = values
+            blocks.append(block.reshape(-1, PARAMETERS))
+    return codes, np.ascontiguousarray(np.concatenate([rows, *blocks]))
 
 
-HEIGHT_FIELD = -1  # no compiled formula: the walls by their surface do not take it
 UNION = -2  # of shapes: the walls by their surface take its parts
-MESH = -3  # a triangle mesh: no compiled formula
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,9 +150,10 @@ class HeightField(Shape):
     """The solid below a terrain z = h(x, y), h bilinear between the cell centres of a grid
     (``io.dem.Dem``: ``elevation[j, i]`` at x0 + i dx, y0 + j dy; constant past the outer
     centres). d = (z - h) / sqrt(1 + |grad h|^2) and n = (-h_x, -h_y, 1) / sqrt(1 + |grad
-    h|^2), grad h the bilinear patch's at the point: exact for a plane, and, as the bowl's,
-    to first order in the distance over the radius of curvature elsewhere. Where a corner of
-    the point's cell has no data there is no ground: d = +inf."""
+    h|^2), grad h the bilinear patch's at the point (``physics.wall_surface.height_at``):
+    exact for a plane, and, as the bowl's, to first order in the distance over the radius of
+    curvature elsewhere. Where a corner of the point's cell has no data (NaN) there is no
+    ground: d = +inf here (the compiled formula's ``NO_GROUND``)."""
 
     elevation: np.ndarray
     x0: float
@@ -147,37 +163,22 @@ class HeightField(Shape):
     code = HEIGHT_FIELD
 
     def parameters(self) -> np.ndarray:
-        raise NotImplementedError("a height field has no row of parameters: the walls by "
-                                  "their surface do not take it")
+        ny, nx = self.elevation.shape
+        return np.array([self.x0, self.y0, self.dx, self.dy, nx, ny, 0.0, 0.0])
+
+    def samples(self) -> np.ndarray:
+        return np.where(np.isnan(self.elevation), -NO_GROUND, self.elevation).ravel()
 
     def ground(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, ...]:
-        """h and its gradient (h_x, h_y) at the points (x, y)."""
-        z = self.elevation
-        ny, nx = z.shape
-        u = np.clip((x - self.x0) / self.dx, 0.0, nx - 1.0)
-        v = np.clip((y - self.y0) / self.dy, 0.0, ny - 1.0)
-        i = np.minimum(u.astype(np.int64), max(nx - 2, 0))
-        j = np.minimum(v.astype(np.int64), max(ny - 2, 0))
-        i1 = np.minimum(i + 1, nx - 1)
-        j1 = np.minimum(j + 1, ny - 1)
-        s, t = u - i, v - j
-        z00, z10, z01, z11 = z[j, i], z[j, i1], z[j1, i], z[j1, i1]
-        h = (1 - s) * (1 - t) * z00 + s * (1 - t) * z10 + (1 - s) * t * z01 + s * t * z11
-        inside_x = (x - self.x0 > 0.0) & (x - self.x0 < (nx - 1) * self.dx)
-        inside_y = (y - self.y0 > 0.0) & (y - self.y0 < (ny - 1) * self.dy)
-        hx = np.where(inside_x, ((1 - t) * (z10 - z00) + t * (z11 - z01)) / self.dx, 0.0)
-        hy = np.where(inside_y, ((1 - s) * (z01 - z00) + s * (z11 - z10)) / self.dy, 0.0)
-        return h, hx, hy
+        """h (NaN where there is no ground) and its gradient (h_x, h_y) at the points (x, y)."""
+        x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+        y = np.ascontiguousarray(y, dtype=np.float64).ravel()
+        h, hx, hy = heights(shape_table([self])[1], x, y)
+        return np.where(h <= -0.5 * NO_GROUND, np.nan, h), hx, hy
 
     def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
-        h, hx, hy = self.ground(points[:, 0], points[:, 1])
-        norm = np.sqrt(1.0 + hx * hx + hy * hy)
-        normal = np.stack([-hx / norm, -hy / norm, 1.0 / norm], axis=1)
-        ground = np.isfinite(h)
-        distance = np.where(ground, (points[:, 2] - h) / norm, np.inf)
-        normal[~ground] = (0.0, 0.0, 1.0)
-        return distance, normal
+        d, n = super().distance(points)
+        return np.where(d >= 0.5 * NO_GROUND, np.inf, d), n
 
 
 @dataclass(frozen=True)
@@ -207,16 +208,39 @@ class Union(Shape):
 @dataclass(frozen=True, eq=False)
 class Mesh(Shape):
     """The solid inside a closed triangle mesh (a ``trimesh.Trimesh``, watertight, its faces
-    wound outwards). d is the distance to the nearest point c of the surface, negative
-    inside (trimesh's ray test); n is the face's normal where c lies inside a face, else
-    (x - c) / d, the direction from that point, which turns round an edge or a corner."""
+    wound outwards). For the builders, d is the distance to the nearest point c of the
+    surface, negative inside (trimesh's ray test); n is the face's normal where c lies inside
+    a face, else (x - c) / d, the direction from that point, which turns round an edge or a
+    corner. For the step (``GRID``), that d sampled on a grid ``spacing`` apart over the
+    mesh's box and ``margin`` around it, trilinear between the nodes, n its gradient."""
 
     mesh: object
-    code = MESH
+    spacing: float = 0.0  # the grid's, m; 0: the step takes no grid of this mesh
+    margin: float = 0.0  # how far the grid reaches past the mesh's box, m
+    code = GRID
 
     def parameters(self) -> np.ndarray:
-        raise NotImplementedError("a mesh has no row of parameters: the walls by their "
-                                  "surface do not take it")
+        lower, counts = self._grid_box
+        return np.array([*lower, self.spacing, *counts, 0.0])
+
+    def samples(self) -> np.ndarray:
+        return self._grid_samples
+
+    @cached_property
+    def _grid_box(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.spacing <= 0.0:
+            raise ValueError("this mesh has no grid for the step: give its spacing")
+        low, high = self.bounds()
+        lower = low - self.margin
+        counts = np.ceil((high + self.margin - lower) / self.spacing).astype(int) + 1
+        return lower, counts
+
+    @cached_property
+    def _grid_samples(self) -> np.ndarray:
+        lower, counts = self._grid_box
+        axes = [lower[k] + self.spacing * np.arange(counts[k]) for k in range(3)]
+        nodes = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+        return self.distance(nodes)[0]
 
     def distance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         import trimesh

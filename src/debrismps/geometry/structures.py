@@ -30,6 +30,10 @@ from .tank import TIE, WALL_LAYERS
 from .walls import WALL_KINDS, _index_range, _on_its_face, first_layer_areas
 
 ACROSS = ("flume", "tank", "dam_break")  # the geometries with a width W and a bed z = 0
+# A mesh's grid for the walls by their surface: its spacing, and how far it reaches past the
+# mesh, in d0 (past the reach of any particle's walls, re + d0/2 <= 4.5 d0)
+GRID_SPACING = 0.5
+GRID_MARGIN = 5.0
 
 
 def lattice_width(geometry, d0: float) -> float:
@@ -47,7 +51,7 @@ def structure_solid(section, geometry, d0: float):
                              f"than one particle layer at d0 = {d0} m; give every size >= d0")
         return Box(section.centre, section.size, section.yaw)
     if section.shape == "mesh":
-        return Mesh(_mesh_of(section, d0))
+        return Mesh(_mesh_of(section, d0), GRID_SPACING * d0, GRID_MARGIN * d0)
     if geometry.type not in ACROSS:
         raise ValueError(f"structure {name!r}: shape = {section.shape!r} spans the width of a "
                          f"flume or a tank, and geometry.type = {geometry.type!r} has none; "

@@ -64,7 +64,113 @@ from .collision import wall_collision_impulse
 PLANE = 0  # parameters: a point of the plane, its unit normal
 PARABOLOID = 1  # parameters: the vertex, the radius of curvature
 BOX = 2  # parameters: the centre, the half-sizes, cos and sin of the turn about z
+# parameters: x and y of the first node, the spacings dx and dy, the nodes along x and y, the
+# row its heights start at (``NO_GROUND`` where a node has no data)
+HEIGHT_FIELD = 3
+# parameters: x, y and z of the first node, the spacing, the nodes along x, y and z, the row
+# its signed distances start at (node (i, j, k) the (i ny + j) nz + k-th)
+GRID = 4
 PARAMETERS = 8
+# A grid's samples follow the walls' rows of ``parameters``, PARAMETERS to a row: sample k of
+# a grid whose samples start at row r is parameters[r + k // 8, k % 8]. The column of a
+# shape's row that holds r:
+FIRST_ROW = {HEIGHT_FIELD: 6, GRID: 7}
+NO_GROUND = 1e30  # a height of -NO_GROUND has no ground; a distance of NO_GROUND, no surface
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _sample(p, first, k):
+    return p[first + k // PARAMETERS, k % PARAMETERS]
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def height_at(p, w, x, y):
+    """(h, h_x, h_y) of the height field of row w at (x, y): bilinear between its nodes,
+    constant past the outer ones (its gradient 0 there); h = -NO_GROUND where a corner of the
+    cell has no data."""
+    nx = int(p[w, 4])
+    ny = int(p[w, 5])
+    first = int(p[w, 6])
+    u = min(max((x - p[w, 0]) / p[w, 2], 0.0), nx - 1.0)
+    v = min(max((y - p[w, 1]) / p[w, 3], 0.0), ny - 1.0)
+    i = min(int(u), max(nx - 2, 0))
+    j = min(int(v), max(ny - 2, 0))
+    i1 = min(i + 1, nx - 1)
+    j1 = min(j + 1, ny - 1)
+    s = u - i
+    t = v - j
+    z00 = _sample(p, first, j * nx + i)
+    z10 = _sample(p, first, j * nx + i1)
+    z01 = _sample(p, first, j1 * nx + i)
+    z11 = _sample(p, first, j1 * nx + i1)
+    if min(min(z00, z10), min(z01, z11)) <= -0.5 * NO_GROUND:
+        return -NO_GROUND, 0.0, 0.0
+    h = (1 - s) * (1 - t) * z00 + s * (1 - t) * z10 + (1 - s) * t * z01 + s * t * z11
+    hx = 0.0
+    hy = 0.0
+    if x - p[w, 0] > 0.0 and x - p[w, 0] < (nx - 1) * p[w, 2]:
+        hx = ((1 - t) * (z10 - z00) + t * (z11 - z01)) / p[w, 2]
+    if y - p[w, 1] > 0.0 and y - p[w, 1] < (ny - 1) * p[w, 3]:
+        hy = ((1 - s) * (z01 - z00) + s * (z11 - z10)) / p[w, 3]
+    return h, hx, hy
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _height_field_distance(p, w, x, y, z):
+    """(d, n) under the height field of row w: d = (z - h) / sqrt(1 + |grad h|^2), n = (-h_x,
+    -h_y, 1) / sqrt(1 + |grad h|^2); NO_GROUND and (0, 0, 1) where it has no ground."""
+    h, hx, hy = height_at(p, w, x, y)
+    if h <= -0.5 * NO_GROUND:
+        return NO_GROUND, 0.0, 0.0, 1.0
+    norm = math.sqrt(1.0 + hx * hx + hy * hy)
+    return (z - h) / norm, -hx / norm, -hy / norm, 1.0 / norm
+
+
+@njit(inline="always", fastmath=FAST_MATH, cache=True)
+def _grid_distance(p, w, x, y, z):
+    """(d, n) of the signed-distance grid of row w: d trilinear between its nodes, n its
+    gradient, normalised (exact where the distance is linear, as in front of or behind a
+    flat face); past the grid's box, the value at the nearest point of the box plus the
+    distance to it (a bound from below: the grid reaches past the walls' reach)."""
+    h = p[w, 3]
+    nx = int(p[w, 4])
+    ny = int(p[w, 5])
+    nz = int(p[w, 6])
+    first = int(p[w, 7])
+    u = (x - p[w, 0]) / h
+    v = (y - p[w, 1]) / h
+    t = (z - p[w, 2]) / h
+    uc = min(max(u, 0.0), nx - 1.0)
+    vc = min(max(v, 0.0), ny - 1.0)
+    tc = min(max(t, 0.0), nz - 1.0)
+    beyond = h * math.sqrt((u - uc) ** 2 + (v - vc) ** 2 + (t - tc) ** 2)
+    i = min(int(uc), nx - 2)
+    j = min(int(vc), ny - 2)
+    k = min(int(tc), nz - 2)
+    a = uc - i
+    b = vc - j
+    c = tc - k
+    row = (i * ny + j) * nz + k
+    d000 = _sample(p, first, row)
+    d001 = _sample(p, first, row + 1)
+    d010 = _sample(p, first, row + nz)
+    d011 = _sample(p, first, row + nz + 1)
+    d100 = _sample(p, first, row + ny * nz)
+    d101 = _sample(p, first, row + ny * nz + 1)
+    d110 = _sample(p, first, row + ny * nz + nz)
+    d111 = _sample(p, first, row + ny * nz + nz + 1)
+    low = (1 - b) * (1 - c) * d000 + b * (1 - c) * d010 + (1 - b) * c * d001 + b * c * d011
+    high = (1 - b) * (1 - c) * d100 + b * (1 - c) * d110 + (1 - b) * c * d101 + b * c * d111
+    d = (1 - a) * low + a * high
+    gx = (high - low) / h
+    gy = ((1 - a) * ((1 - c) * (d010 - d000) + c * (d011 - d001))
+          + a * ((1 - c) * (d110 - d100) + c * (d111 - d101))) / h
+    gz = ((1 - a) * ((1 - b) * (d001 - d000) + b * (d011 - d010))
+          + a * ((1 - b) * (d101 - d100) + b * (d111 - d110))) / h
+    norm = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if norm < 1e-12:
+        return d + beyond, 0.0, 0.0, 1.0
+    return d + beyond, gx / norm, gy / norm, gz / norm
 
 
 @njit(inline="always", fastmath=FAST_MATH, cache=True)
@@ -118,6 +224,10 @@ def surface_distance(code, parameters, w, x, y, z):
         return (x - p[w, 0]) * nx + (y - p[w, 1]) * ny + (z - p[w, 2]) * nz, nx, ny, nz
     if code[w] == BOX:
         return _box_distance(p, w, x, y, z)
+    if code[w] == HEIGHT_FIELD:
+        return _height_field_distance(p, w, x, y, z)
+    if code[w] == GRID:
+        return _grid_distance(p, w, x, y, z)
     dx = x - p[w, 0]
     dy = y - p[w, 1]
     slope_x = dx / p[w, 3]
@@ -126,6 +236,17 @@ def surface_distance(code, parameters, w, x, y, z):
     height = (dx * dx + dy * dy) / (2.0 * p[w, 3])
     return ((z - p[w, 2] - height) / stretch, -slope_x / stretch, -slope_y / stretch,
             1.0 / stretch)
+
+
+@njit(cache=True)
+def heights(parameters, x, y):
+    """(h, h_x, h_y) of the height field of row 0 at each point (x, y) (the builders')."""
+    h = np.empty(len(x))
+    hx = np.empty(len(x))
+    hy = np.empty(len(x))
+    for k in range(len(x)):
+        h[k], hx[k], hy[k] = height_at(parameters, 0, x[k], y[k])
+    return h, hx, hy
 
 
 @njit(cache=True)
