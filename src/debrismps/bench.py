@@ -41,7 +41,7 @@ import numba
 
 from .backends import BACKENDS
 from .backends.assemble import assemble
-from .case import estimate_particles, load_case, parse_case
+from .case import estimate_particles, parse_case, read_case_table
 from .kinds import Kind
 
 COLUMN = 0.1
@@ -70,10 +70,11 @@ def dam_break_raw(d0: float, rheology: str = "newtonian", bed: str | None = None
 def flume_case(d0: float, numerics: dict | None = None, structures: tuple = ()):
     path = resources.files("debrismps").joinpath("examples", "flume_tsubaki.toml")
     with resources.as_file(path) as file:
-        return load_case(file, {"particles.d0": d0, "geometry.initial_depth": FLUME_DEPTH,
-                                "case.name": "bench_flume_tsubaki",
-                                **({"structures": list(structures)} if structures else {}),
-                                **{f"numerics.{k}": v for k, v in (numerics or {}).items()}})
+        raw = read_case_table(file, {"particles.d0": d0, "geometry.initial_depth": FLUME_DEPTH,
+                                     "case.name": "bench_flume_tsubaki",
+                                     **{f"numerics.{k}": v for k, v in (numerics or {}).items()}})
+    raw["structures"] = [dict(s) for s in structures]
+    return parse_case(raw, source="the bench flume")
 
 
 # flume_check_dam: the bench flume with the closed check dam of examples/flume_check_dam.toml
