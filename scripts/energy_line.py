@@ -4,7 +4,7 @@ bulk (water's viscosity by default) and no other loss. The centre of mass should
 meets its path: z_0 - z = mu L, L the distance travelled in plan. Prints the centre of mass
 over time, where it stopped, and the energy line's prediction along the path it took.
 
-    python scripts/energy_line.py [OUT.json] [--d0 D] [--end-time T]
+    python scripts/energy_line.py [OUT.json] [--d0 D] [--end-time T] [--wall-model surface]
 """
 
 import argparse
@@ -31,13 +31,15 @@ def main() -> None:
     parser.add_argument("--end-time", type=float, default=90.0)
     parser.add_argument("--viscosity", type=float, default=1.0e-6)  # m^2/s
     parser.add_argument("--sound-speed", type=float, default=130.0)  # m/s
+    parser.add_argument("--wall-model", choices=["particles", "surface"], default="particles")
     args = parser.parse_args()
     path = resources.files("debrismps").joinpath("examples", "terrain_torrent.toml")
     with resources.as_file(path) as file:
         raw = read_case_table(file, {"particles.d0": args.d0, "time.end_time": args.end_time,
                                      "case.name": "energy_line",
                                      "rheology.kinematic_viscosity": args.viscosity,
-                                     "numerics.sound_speed": args.sound_speed})
+                                     "numerics.sound_speed": args.sound_speed,
+                                     "numerics.wall_model": args.wall_model})
     # the torrent with a fan 600 m longer, so that the mass stays on it
     sys.path.insert(0, str(Path(__file__).parent))
     from make_torrent_dem import COLUMNS, write

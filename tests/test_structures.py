@@ -281,3 +281,53 @@ def test_a_meshs_grid_is_exact_over_its_faces_and_near_at_its_edges():
     near = box.sample(400) + rng.uniform(-2 * D0, 2 * D0, (400, 3))
     assert np.abs(surface_distances(*table, near)[0] - solid.distance(near)[0]).max() \
         < 0.25 * D0
+
+
+def test_a_bad_structure_exits_2_from_the_command_line(tmp_path, capsys):
+    from debrismps.cli import main
+    case_file = tmp_path / "case.toml"
+    case_file.write_text('[geometry]\ntype = "tank"\nlength = 0.5\nwidth = 0.07\nheight = 0.1\n'
+                         'fluid_depth = 0.05\n[particles]\nd0 = 0.01\n[time]\nend_time = 0.1\n'
+                         '[[structures]]\nname = "dam"\nshape = "mesh"\nfile = "gone.stl"\n')
+    code = main(["run", str(case_file), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert "structure 'dam': the mesh" in err and "gone.stl" in err
+
+
+def test_the_force_on_a_structure_is_minus_the_momentum_it_gives_the_fluid():
+    """Action and reaction: one fluid particle, no gravity, 0.7 d0 from the first layer of a
+    box structure and moving at it at 1 m/s, far from every other wall: its number density is
+    far below n0, so its pressure is 0, and in one step only the structure's viscous (no-slip)
+    and collision terms change its velocity. The structure's force over that step is
+    -m (u_after - u_before) / dt, to round-off."""
+    from debrismps.analysis.wall_loads import WallLoads
+    from debrismps.backends import make_stepper
+    case = parse_case({
+        "geometry": {"type": "walls", "lower": [0.0, 0.0, -0.04], "upper": [0.3, 0.12, 0.4],
+                     "fluid_lower": [0.17, 0.05, 0.2], "fluid_upper": [0.18, 0.06, 0.21],
+                     "walls": [{"name": "bed", "shape": "plane", "point": [0, 0, 0],
+                                "normal": [0, 0, 1]}]},
+        "structures": [{"name": "block", "shape": "box", "centre": [0.2, 0.06, 0.2],
+                        "size": [0.03, 0.1, 0.1]}],
+        "particles": {"d0": D0}, "gravity": {"magnitude": 0.0},
+        "rheology": {"law": "newtonian", "kinematic_viscosity": 1e-2},
+        "numerics": {"sound_speed": 10.0}, "time": {"end_time": 0.01}})
+    stepper = make_stepper(case)
+    state = stepper.state
+    fluid = np.flatnonzero(state.kind == Kind.FLUID)
+    assert len(fluid) == 1
+    state.position[fluid, 0] += 0.003  # 0.7 d0 from the face's particles at x = 0.185 m
+    state.velocity[fluid] = (1.0, 0.0, 0.0)
+    loads = WallLoads.attached_to(stepper)
+    before = state.velocity[fluid].copy()
+    dt = stepper.step()
+    samples, mean = loads.take()
+    change = stepper.state.velocity[stepper.state.kind == Kind.FLUID] - before
+    mass = case.fluid.density * D0**3
+    block = loads.names.index("block")
+    assert samples == 1 and stepper.counters.collisions > 0
+    expected = -mass * change[0] / dt
+    assert abs(expected[0]) > 1e-3  # the block takes momentum from the particle
+    np.testing.assert_allclose(mean[block, :3], expected, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(mean[loads.names.index("bed"), :3], 0.0, atol=1e-15)

@@ -1059,9 +1059,34 @@ WALL_LAYERS = 3
 
 
 def estimate_particles(case: Case) -> float:
-    """Fluid plus wall particles, from the geometry, without building anything. Counted in
-    floats from sizes in units of d0, so that a vanishing d0 gives an infinite count (refused
-    by ``check_memory``), not an overflow."""
+    """Fluid plus wall particles, from the geometry and the structures, without building
+    anything. Counted in floats from sizes in units of d0, so that a vanishing d0 gives an
+    infinite count (refused by ``check_memory``), not an overflow."""
+    return _geometry_particles(case) + _structure_particles(case)
+
+
+def _structure_particles(case: Case) -> float:
+    """The lattice points of each structure's solid (its volume over d0^3) by the share of
+    its box within reach of the fluid, three layers past the geometry (a walls geometry's
+    fluid box): a structure's particles are points of its solid, those under its surface (all
+    of them, in a plate or a dam a few layers thick), and the geometry's walls hold the rest."""
+    if not case.structures:
+        return 0.0
+    d0 = case.particles.d0
+    total = 0.0
+    g = case.geometry
+    lower, upper = ((np.asarray(g.fluid_lower), np.asarray(g.fluid_upper))
+                    if g.type == "walls" else case._structure_room())
+    walls = WALL_LAYERS * d0
+    for solid in case.structure_solids():
+        low, high = solid.bounds()
+        inside = np.minimum(high, upper + walls) - np.maximum(low, lower - walls)
+        share = float(np.prod(np.clip(inside / (high - low), 0.0, 1.0)))
+        total += share * solid.volume() / d0**3
+    return total
+
+
+def _geometry_particles(case: Case) -> float:
     g = case.geometry
     d0 = case.particles.d0
 
@@ -1088,7 +1113,9 @@ def estimate_particles(case: Case) -> float:
                  else (inflow.discharge or 0.1) / inflow.velocity / g.width)
         depth = max(depth, g.initial_depth)
         fluid = volume(g.length * g.width * min(depth, g.side_wall_height))
-        walls = volume(g.length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height))
+        # the walls reach upstream under the inlet conveyor and three layers beyond it
+        length = g.length + (inflow.layers + WALL_LAYERS) * d0
+        walls = volume(length * ((g.width + 2 * t) * t + 2 * t * g.side_wall_height))
         return fluid + walls
     if g.type in ("channel", "slope_layer"):
         plates = 2 if g.type == "channel" else 1

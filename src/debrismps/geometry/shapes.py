@@ -109,6 +109,9 @@ class Box(Shape):
         row[6:8] = np.cos(angle), np.sin(angle)
         return row
 
+    def volume(self) -> float:
+        return float(np.prod(self.size))
+
     def bounds(self) -> np.ndarray:
         """[lower, upper] corners of the axis-aligned box around it."""
         row = self.parameters()
@@ -200,6 +203,9 @@ class Union(Shape):
         columns = np.arange(distances.shape[1])
         return distances[nearest, columns], np.stack([n for _, n in found])[nearest, columns]
 
+    def volume(self) -> float:
+        return sum(part.volume() for part in self.parts)  # parts that do not overlap
+
     def bounds(self) -> np.ndarray:
         corners = np.stack([part.bounds() for part in self.parts])
         return np.stack([corners[:, 0].min(axis=0), corners[:, 1].max(axis=0)])
@@ -268,6 +274,9 @@ class Mesh(Shape):
         on_face = np.all(weights > 1e-9, axis=1) | (gap <= 1e-12 * self.mesh.scale)
         normal[on_face] = self.mesh.face_normals[triangle[on_face]]
         return distance, normal
+
+    def volume(self) -> float:
+        return float(self.mesh.volume)
 
     def bounds(self) -> np.ndarray:
         return np.asarray(self.mesh.bounds, dtype=np.float64)
