@@ -6,12 +6,17 @@
 #   scripts/structure_cost.sh [ROUNDS] [D0]   (defaults 3, 0.005)
 set -euo pipefail
 rounds=${1:-3}; d0=${2:-0.005}
+keep='("case", "particles", "fluid_particles", "particle_steps_per_s", "ms_per_step",
+      "neighbour_list_builds")'
 bench() {
     .venv/bin/debrismps bench --json --case "$1" --d0 "$d0" --warmup 50 --steps 200 \
-        | python3 -c 'import json, sys; r = json.load(sys.stdin); print(json.dumps({k: r[k] for k in ("case", "particles", "fluid_particles", "particle_steps_per_s", "ms_per_step")}))'
+        | python3 -c "import json, sys; r = json.load(sys.stdin); \
+print(json.dumps({k: r[k] for k in $keep}))"
 }
 for round in $(seq "$rounds"); do
-    if (( round % 2 )); then cases=(flume_tsubaki flume_check_dam); else cases=(flume_check_dam flume_tsubaki); fi
+    # alternate which goes first, so that a drift of the machine favours neither
+    if (( round % 2 )); then cases=(flume_tsubaki flume_check_dam)
+    else cases=(flume_check_dam flume_tsubaki); fi
     for case in "${cases[@]}"; do
         echo "{\"round\": $round, \"result\": $(bench "$case")}"
     done

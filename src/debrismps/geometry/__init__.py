@@ -138,5 +138,6 @@ def wall_names(case: Case) -> tuple[str, ...]:
     return base_wall_names(case) + tuple(s.name for s in case.structures)
 
 
-__all__ = ["build", "wall_names", "wall_shapes", "base_wall_names", "base_wall_shapes", "build_tank", "build_channel", "build_flume",
+__all__ = ["build", "wall_names", "wall_shapes", "base_wall_names", "base_wall_shapes",
+           "build_tank", "build_channel", "build_flume",
            "build_walls", "build_terrain"]

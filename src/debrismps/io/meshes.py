@@ -69,7 +69,7 @@ def closed_solid(mesh, source: str):
 
 
 def placed(mesh, scale, rotation_deg, translation):
-    """A copy of ``mesh`` scaled (a number, or one per axis) about its origin, turned by
+    """A copy of ``mesh`` scaled (a positive number, or one per axis) about its origin, turned by
     ``rotation_deg`` about x, then y, then z (degrees, right-handed, about the origin), then
     moved by ``translation``."""
     import trimesh
@@ -81,8 +81,6 @@ def placed(mesh, scale, rotation_deg, translation):
             mesh.apply_transform(trimesh.transformations.rotation_matrix(np.radians(angle),
                                                                          axis))
     mesh.apply_translation(translation)
-    if np.prod(factors) < 0:  # a mirror turns the winding inside out
-        mesh.invert()
     return mesh
 
 

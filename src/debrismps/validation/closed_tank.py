@@ -4,12 +4,11 @@
 out at 30 degrees from the vertical and crosses the lattice; ``plate_in_a_tank`` and
 ``block_in_a_tank``: its end wall a plate one particle layer thick or a block five thick, dry
 behind; ``plate_structure_in_a_tank`` and ``plate_structure_inclined``: the plate a structure
-from a mesh (``[[structures]]``), upright or leaning out at 30 degrees; ``v_channel_at_rest``: a V-shaped channel whose two banks cross the lattice at 45
-degrees and meet at a right angle, closed at both ends. All are ``walls`` geometries whose
-walls are planes, boxes or structures, each box or structure holding the water back by one
-face, so every reference
-below is computed from the planes and those faces
-alone. Water at rest with its surface at z = H (H such that the container holds the fluid's
+from a mesh (``[[structures]]``), upright or leaning out at 30 degrees; ``v_channel_at_rest``:
+a V-shaped channel whose two banks cross the lattice at 45 degrees and meet at a right angle,
+closed at both ends. All are ``walls`` geometries whose walls are planes, boxes or
+structures, each box or structure holding the water back by one face, so every reference
+below is computed from the planes and those faces alone. Water at rest with its surface at z = H (H such that the container holds the fluid's
 volume N d0^3 below it). After the start-up (from ``AVERAGE_FROM``), averaged over time:
 
 * the pressure of the fluid particles next to each wall that is not horizontal (within d0 of
