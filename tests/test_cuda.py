@@ -546,9 +546,7 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
     thick (d0 = 2 cm, a box: the points seen past it) between two side walls, on a bed, with
     the wall at x = 0 behind them; every fluid particle next to two walls or more, along the
     edges and in the corners where the walls' lattices are anchored, 2 steps against the
-    CPU. The wall at x = 0 by its surface is a mesh's grid (``GRID``: a block's, exact over
-    its face) and the bed a flat height field's (``HEIGHT_FIELD``): the grids' samples travel
-    in the parameters' rows after the walls'."""
+    CPU."""
     plane = {"shape": "plane", "point": [0.0, 0.0, 0.0]}
     case = parse_case({
         "case": {"name": "tiny_plate"},
@@ -565,31 +563,51 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
         "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
         "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
         "time": {"end_time": 0.01}})
-    import trimesh
-    from debrismps.geometry.shapes import HeightField, Mesh, shape_table
+    cpu, gpu = step_both(case, steps=2)
+    assert [s.code for s in cpu.plan.surfaces.shapes].count(BOX) == 1
+    fluid = cpu.state.kind == Kind.FLUID
+    assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)
+
+
+def test_a_mesh_and_a_height_field_by_their_surface_on_the_device_match_cpu():
+    """The grids of ``wall_model = "surface"`` on the device (``GRID``, ``HEIGHT_FIELD``: their
+    samples in the parameters' rows after the walls'): 3 x 3 x 3 fluid particles (d0 = 2 cm)
+    on a bed, against a block from a mesh (unit_cube.stl, 4 d0 thick), the bed by its surface
+    a height field's plane tilted 5 degrees instead of the plane (a terrain's band is too
+    large for the simulator; the wall particles stay the plane's); 2 steps against the CPU."""
+    from importlib import resources
+    from debrismps.geometry.shapes import HeightField, shape_table
     from debrismps.physics.wall_surface import GRID, HEIGHT_FIELD
-    block = trimesh.creation.box(extents=(0.1, 0.3, 0.3))
-    block.apply_translation((-0.05, 0.03, 0.03))
-    nodes = np.arange(-0.1, 0.2, 0.02)
-    by_grids = {"wall_x_min": Mesh(block, 0.01, 0.1),
-                "bed": HeightField(np.zeros((len(nodes), len(nodes))), nodes[0], nodes[0], 0.02,
-                                   0.02)}
+    cube = resources.files("debrismps").joinpath("examples", "unit_cube.stl")
+    case = parse_case({
+        "case": {"name": "tiny_mesh_block"},
+        "geometry": {"type": "walls", "lower": [-0.06, -0.06, -0.06],
+                     "upper": [0.16, 0.12, 0.12], "fluid_lower": [0.0, 0.0, 0.0],
+                     "fluid_upper": [0.06, 0.06, 0.06],
+                     "walls": [{"name": "bed", "shape": "plane", "point": [0.0, 0.0, 0.0],
+                                "normal": [0.0, 0.0, 1.0]}]},
+        "structures": [{"name": "block", "shape": "mesh", "file": str(cube),
+                        "scale": [0.08, 0.1, 0.16], "translation": [0.1, 0.03, 0.0]}],
+        "particles": {"d0": 0.02}, "rheology": {"law": "newtonian"},
+        "numerics": {"sound_speed": 10.0, "wall_model": "surface"},
+        "time": {"end_time": 0.01}})
+    xs = np.arange(-0.1, 0.22, 0.02)
+    tilted = np.tan(np.radians(5.0)) * np.broadcast_to(xs[None, :], (len(xs), len(xs)))
+    ground = HeightField(tilted.copy(), xs[0], xs[0], 0.02, 0.02)
 
     def parts():
         made = trimmed_parts(case)
         surfaces = made.surfaces
-        names = [made.wall_names[w] for w in surfaces.walls]
-        surfaces.shapes = tuple(by_grids.get(n, s) for n, s in zip(names, surfaces.shapes))
+        surfaces.shapes = tuple(ground if made.wall_names[w] == "bed" else s
+                                for w, s in zip(surfaces.walls, surfaces.shapes))
         surfaces.code, surfaces.parameters = shape_table(surfaces.shapes)
         return made
 
     cpu, gpu = BACKENDS["cpu"](parts()), CudaExplicitMPS(parts())
-    codes = cpu.plan.surfaces.code.tolist()
-    assert codes.count(BOX) == 1 and GRID in codes and HEIGHT_FIELD in codes
+    assert sorted(cpu.plan.surfaces.code.tolist()) == [HEIGHT_FIELD, GRID]
     assert_same_state(cpu, gpu)
     for _ in range(2):
         assert math.isclose(cpu.step(), gpu.step(), rel_tol=1e-12)
         assert_same_state(cpu, gpu)
     fluid = cpu.state.kind == Kind.FLUID
-    assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)
-
+    assert np.count_nonzero(fluid) == 27 and np.any(cpu.state.pressure[fluid] > 0)
