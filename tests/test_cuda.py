@@ -540,6 +540,8 @@ def test_the_candidate_wall_rules_on_the_device_match_cpu():
     assert np.any(cpu.state.pressure[walls] > 0)
 
 
+# one worker compiles the surface passes once for both
+@pytest.mark.xdist_group("surface_on_the_device")
 def test_a_plate_by_its_surface_on_the_device_matches_cpu():
     """``wall_model = "surface"`` on the device (its density and correction rules, with the
     walls' shapes as array constants): 3 x 3 x 4 fluid particles held by a plate one layer
@@ -569,6 +571,8 @@ def test_a_plate_by_its_surface_on_the_device_matches_cpu():
     assert np.count_nonzero(fluid) == 36 and np.any(cpu.state.pressure[fluid] > 0)
 
 
+# one worker compiles the surface passes once for both
+@pytest.mark.xdist_group("surface_on_the_device")
 def test_a_mesh_and_a_height_field_by_their_surface_on_the_device_match_cpu():
     """The grids of ``wall_model = "surface"`` on the device (``GRID``, ``HEIGHT_FIELD``: their
     samples in the parameters' rows after the walls'): 3 x 3 x 3 fluid particles (d0 = 2 cm)
